@@ -1,0 +1,1 @@
+//! Files: capture directories, rough pose, assignment and result files.

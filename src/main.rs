@@ -1,0 +1,3 @@
+//! `dual-lidar-calib`: the command line (and, later, the GUI entry).
+
+fn main() {}

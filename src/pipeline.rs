@@ -1,0 +1,1 @@
+//! One capture from scans to calibration: average, segment, assign, solve.

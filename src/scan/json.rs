@@ -1,0 +1,1 @@
+//! The JSON scan file (shaped like ROS `sensor_msgs/LaserScan`).

@@ -1,0 +1,1 @@
+//! The paper's "simulation platform": ray-cast lidars in a room with the target.

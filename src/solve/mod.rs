@@ -1,0 +1,1 @@
+//! The closed-form calibration of Chen et al., made robust.
