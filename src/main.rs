@@ -1,3 +1,25 @@
 //! `dual-lidar-calib`: the command line (and, later, the GUI entry).
 
-fn main() {}
+mod cli;
+
+use clap::Parser;
+
+fn main() -> std::process::ExitCode {
+    let args = cli::Cli::parse();
+    match cli::run(args) {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(err) => {
+            // One line, the whole cause chain.
+            let mut line = err.to_string();
+            for cause in err.chain().skip(1) {
+                let text = cause.to_string();
+                if !line.contains(&text) {
+                    line.push_str(": ");
+                    line.push_str(&text);
+                }
+            }
+            eprintln!("error: {}", line.replace('\n', " "));
+            std::process::ExitCode::FAILURE
+        }
+    }
+}

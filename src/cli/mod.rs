@@ -1,0 +1,32 @@
+//! Command-line front end: one file per subcommand. Parses arguments, calls
+//! the core, prints; no numerics here.
+
+mod simulate;
+mod solve;
+
+use clap::{Parser, Subcommand};
+
+/// Calibrates the pose between a positioning and an acquisition 2D lidar
+/// from static scans of a three-plane corner target.
+#[derive(Debug, Parser)]
+#[command(name = "dual-lidar-calib", version, about)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Option<Command>,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Solve one or more captures (target placements) and write the result file.
+    Solve(solve::SolveArgs),
+    /// Simulate the rig and write capture directories with known truth.
+    Simulate(simulate::SimulateArgs),
+}
+
+pub fn run(cli: Cli) -> anyhow::Result<()> {
+    match cli.command {
+        Some(Command::Solve(args)) => solve::run(args),
+        Some(Command::Simulate(args)) => simulate::run(args),
+        None => anyhow::bail!("no subcommand given (the GUI comes in a later version); try --help"),
+    }
+}
