@@ -4,11 +4,18 @@
 //! file). `sim` ray-casts the paper's rig to make captures with known truth.
 //! Nothing here imports egui; the GUI and the CLI sit on top.
 
+// `!(x > 0.0)` is the NaN-safe way to refuse a value; keep it.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 pub mod assign;
 pub mod error;
+pub mod evaluate;
 pub mod geometry;
+#[cfg(feature = "gui")]
+pub mod gui;
 pub mod io;
 pub mod pipeline;
+pub mod refine;
 pub mod scan;
 pub mod segment;
 pub mod sim;

@@ -1,6 +1,8 @@
 //! Command-line front end: one file per subcommand. Parses arguments, calls
 //! the core, prints; no numerics here.
 
+#[cfg(feature = "gui")]
+mod gui;
 mod simulate;
 mod solve;
 
@@ -21,12 +23,20 @@ pub enum Command {
     Solve(solve::SolveArgs),
     /// Simulate the rig and write capture directories with known truth.
     Simulate(simulate::SimulateArgs),
+    /// Open the desktop GUI (the default without a subcommand).
+    #[cfg(feature = "gui")]
+    Gui(gui::GuiArgs),
 }
 
 pub fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Some(Command::Solve(args)) => solve::run(args),
         Some(Command::Simulate(args)) => simulate::run(args),
+        #[cfg(feature = "gui")]
+        Some(Command::Gui(args)) => gui::run(args),
+        #[cfg(feature = "gui")]
+        None => gui::run(gui::GuiArgs::default()),
+        #[cfg(not(feature = "gui"))]
         None => anyhow::bail!("no subcommand given (the GUI comes in a later version); try --help"),
     }
 }

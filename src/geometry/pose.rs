@@ -106,7 +106,7 @@ mod tests {
 
     #[test]
     fn pose_round_trips_through_isometry_and_matrix() {
-        let pose = Pose::new([-0.33, 0.01, 0.95], [0.01, 0.5236, -0.02]);
+        let pose = Pose::new([-0.33, 0.01, 0.95], [0.01, 0.52, -0.02]);
         let iso = pose.to_isometry();
         let back = Pose::from_isometry(&isometry_from_matrix(&matrix_from_isometry(&iso)).unwrap());
         for i in 0..3 {

@@ -1,7 +1,13 @@
 //! Files: capture directories, rough pose, assignment and result files.
 
+pub mod assignment_file;
 pub mod atomic;
+pub mod capture_dir;
+pub mod result_file;
 pub mod rough;
+pub mod session;
 
+pub use assignment_file::{read_assignment, write_assignment};
 pub use atomic::write_atomic;
+pub use capture_dir::{load_capture_dir, read_scan_file, LoadedCapture};
 pub use rough::{read_rough_pose, write_rough_pose};

@@ -30,6 +30,8 @@ pub struct AveragedScan {
     pub mean_ranges_m: Vec<f64>,
     /// Frames that contributed to each beam's mean.
     pub samples: Vec<u32>,
+    /// Sample variance (m²) of the contributing ranges, `NAN` below two samples.
+    pub variances_m2: Vec<f64>,
     pub n_frames: usize,
 }
 
@@ -44,6 +46,7 @@ impl AveragedScan {
                 angle_increment_rad: 0.0,
                 mean_ranges_m: Vec::new(),
                 samples: Vec::new(),
+                variances_m2: Vec::new(),
                 n_frames: 0,
             };
         };
@@ -52,6 +55,7 @@ impl AveragedScan {
         let needed = n_frames.div_ceil(2).max(1);
         let mut mean_ranges_m = vec![f64::NAN; n_beams];
         let mut samples = vec![0u32; n_beams];
+        let mut variances_m2 = vec![f64::NAN; n_beams];
         let mut values: Vec<f64> = Vec::with_capacity(n_frames);
         for beam in 0..n_beams {
             values.clear();
@@ -59,10 +63,11 @@ impl AveragedScan {
             if values.len() < needed {
                 continue;
             }
-            if let Some((mean, count)) = robust_mean(&mut values) {
+            if let Some((mean, count, variance)) = robust_mean(&mut values) {
                 if count >= needed {
                     mean_ranges_m[beam] = mean;
                     samples[beam] = count as u32;
+                    variances_m2[beam] = variance;
                 }
             }
         }
@@ -71,8 +76,29 @@ impl AveragedScan {
             angle_increment_rad: first.angle_increment_rad,
             mean_ranges_m,
             samples,
+            variances_m2,
             n_frames,
         }
+    }
+
+    /// The range noise of one frame (m), estimated from the spread of the
+    /// beams listed (robust: from the median per-beam sample variance), or
+    /// `None` with fewer than two frames.
+    pub fn range_sigma_m(&self, beams: impl IntoIterator<Item = usize>) -> Option<f64> {
+        let mut variances: Vec<(f64, u32)> = beams
+            .into_iter()
+            .filter_map(|b| Some((*self.variances_m2.get(b)?, *self.samples.get(b)?)))
+            .filter(|(v, n)| v.is_finite() && *n >= 2)
+            .collect();
+        if variances.is_empty() {
+            return None;
+        }
+        variances.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
+        let (median, n) = variances[variances.len() / 2];
+        // Median of a chi-square with k degrees of freedom ≈ k (1 − 2/(9k))³.
+        let k = f64::from(n - 1);
+        let factor = (1.0 - 2.0 / (9.0 * k)).powi(3);
+        Some((median / factor).sqrt())
     }
 
     pub fn bearing_rad(&self, beam: usize) -> f64 {
@@ -99,14 +125,23 @@ impl AveragedScan {
     }
 }
 
-/// Mean of the values within a gate around their median; `None` if empty.
-fn robust_mean(values: &mut [f64]) -> Option<(f64, usize)> {
+/// Mean, count and sample variance of the values within a gate around
+/// their median; `None` if empty.
+fn robust_mean(values: &mut [f64]) -> Option<(f64, usize, f64)> {
     if values.is_empty() {
         return None;
     }
+    let variance = |vals: &mut dyn Iterator<Item = f64>, mean: f64, n: usize| {
+        if n < 2 {
+            f64::NAN
+        } else {
+            vals.map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1) as f64
+        }
+    };
     if values.len() <= 2 {
         let mean = values.iter().sum::<f64>() / values.len() as f64;
-        return Some((mean, values.len()));
+        let var = variance(&mut values.iter().copied(), mean, values.len());
+        return Some((mean, values.len(), var));
     }
     values.sort_unstable_by(f64::total_cmp);
     let median = values[values.len() / 2];
@@ -119,7 +154,16 @@ fn robust_mean(values: &mut [f64]) -> Option<(f64, usize)> {
         .iter()
         .filter(|v| (**v - median).abs() <= gate)
         .fold((0.0, 0usize), |(s, c), v| (s + v, c + 1));
-    (count > 0).then(|| (sum / count as f64, count))
+    if count == 0 {
+        return None;
+    }
+    let mean = sum / count as f64;
+    let var = variance(
+        &mut values.iter().copied().filter(|v| (*v - median).abs() <= gate),
+        mean,
+        count,
+    );
+    Some((mean, count, var))
 }
 
 #[cfg(test)]

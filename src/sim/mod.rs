@@ -1,1 +1,313 @@
 //! The paper's "simulation platform": ray-cast lidars in a room with the target.
+//!
+//! World = the positioning lidar's frame `P` (level; x forward, y left, z up),
+//! floor at `z = -0.35 m`. The acquisition lidar sits at the true
+//! `positioning_from_acquisition`. Each placement of the corner target is one
+//! static capture: every beam is cast once noise-free (which also gives its
+//! truth label), then each frame adds Gaussian range noise and 1 mm rounding.
+
+mod cramer_rao;
+mod placement;
+mod raycast;
+mod rig;
+mod scene;
+mod sensor;
+mod write;
+
+#[cfg(test)]
+mod tests;
+
+use nalgebra::Isometry3;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+
+pub use cramer_rao::{
+    bound_from_beams, cramer_rao_bound, effective_sigma_m, labelled_beams, BeamSet, CramerRao,
+};
+pub use placement::{
+    fewest_ordered_beams, label_target, labelled_scan, labels_in_order, paper_placements, propped,
+    role_counts, role_of, scan_line_distance_at_m, scan_line_distance_m, target_corners_in_target,
+    LabelledScan, TargetPlacement, BEYOND_SCAN_LINE_M, COMFORTABLE_BEAMS_PER_ROLE,
+    COMFORTABLE_TRIES, MAX_BEARING_RAD, MAX_PLACEMENT_TRIES, MAX_YAW_OFFSET_RAD,
+    MIN_BEAMS_PER_ROLE, PROP_CLEARANCE_M, TILT_RANGE_RAD,
+};
+pub use raycast::{cast, cast_scan, intersect, Hit};
+pub use rig::{
+    paper_rough_error, paper_truth_pose, perturbed, random_rough_error, random_truth,
+    ROUGH_ROTATION_ERROR_RAD, ROUGH_TRANSLATION_ERROR_M,
+};
+pub use scene::{
+    board_top_z_m, platform_boxes, room_rects, target_rects_in_target, world_from_target, Aabb,
+    Face, Rect, Scene, Surface, BOARD_SIDE_M, BOARD_THICKNESS_M, CEILING_HEIGHT_M,
+    POSITIONING_HEIGHT_M, ROOM_X_M, ROOM_Y_M, WALL_HEIGHT_M, WALL_WIDTH_M,
+};
+pub use sensor::{round_to_resolution, SensorModel, RANGE_RESOLUTION_M};
+pub use write::{
+    read_truth, truth_assignment, truth_to_json, write_simulation, write_simulation_with, Truth,
+    TruthPlacement, WriteOptions,
+};
+
+use crate::assign::Role;
+use crate::scan::{Capture, Scan, ScanFrame, SensorRole};
+use crate::{Error, Result};
+
+/// What to simulate.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SimConfig {
+    /// Seed of every random choice (rig, rough pose, placements, noise).
+    pub seed: u64,
+    /// Static frames per sensor and capture.
+    pub frames: usize,
+    /// Number of random target placements (ignored when `target_placements` is set).
+    pub placements: usize,
+    /// The paper's true pose and the fixed rough error; otherwise a random rig
+    /// and a random rough error.
+    pub paper: bool,
+    /// Range noise and 1 mm rounding; `false` gives exact ranges.
+    pub noise: bool,
+    /// Room and platform body; `false` leaves the target alone in space.
+    pub clutter: bool,
+    /// The positioning lidar's model.
+    pub positioning: SensorModel,
+    /// The acquisition lidar's model.
+    pub acquisition: SensorModel,
+    /// Overrides the true `positioning_from_acquisition`.
+    pub truth: Option<Isometry3<f64>>,
+    /// Overrides the rough pose.
+    pub rough: Option<Isometry3<f64>>,
+    /// Overrides the random placements (used as given, only checked to be
+    /// finite and inside the room; not checked for beams per face).
+    pub target_placements: Option<Vec<TargetPlacement>>,
+    /// Random placements tilted about two axes (no face horizontal or
+    /// vertical) and propped clear of the floor, for the full 6-DoF solve.
+    /// The automatic assignment assumes a level target: write the truth
+    /// assignment with the captures (`WriteOptions::assignments`).
+    pub tilted: bool,
+}
+
+impl SimConfig {
+    /// The paper's setup: its rig and rough error, LMS111 + URG-04LX-UG01,
+    /// 20 frames, 3 random placements, noise and clutter on, seed 1.
+    pub fn paper() -> Self {
+        SimConfig {
+            seed: 1,
+            frames: 20,
+            placements: 3,
+            paper: true,
+            noise: true,
+            clutter: true,
+            positioning: SensorModel::lms111(),
+            acquisition: SensorModel::urg04lx_ug01(),
+            truth: None,
+            rough: None,
+            target_placements: None,
+            tilted: false,
+        }
+    }
+}
+
+/// One simulated static capture with its truth.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SimCapture {
+    /// Directory name: `placement_1`, `placement_2`, ...
+    pub name: String,
+    /// Both sensors' frames.
+    pub capture: Capture,
+    /// Per positioning beam: the face its noise-free ray hit, `None` for clutter or no return.
+    pub positioning_faces: Vec<Option<Role>>,
+    /// Per acquisition beam, likewise.
+    pub acquisition_faces: Vec<Option<Role>>,
+    /// Where the target stood.
+    pub placement: TargetPlacement,
+    /// The target frame (origin at the vertex on face C, x along A, y along B, z up).
+    pub world_from_target: Isometry3<f64>,
+}
+
+impl SimCapture {
+    /// Beams per role, in `Role::ALL` order.
+    pub fn role_counts(&self) -> [(Role, usize); 5] {
+        role_counts(&self.positioning_faces, &self.acquisition_faces)
+    }
+}
+
+/// A whole simulated calibration: truth, rough pose and captures.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Simulation {
+    /// The true `positioning_from_acquisition`.
+    pub positioning_from_acquisition: Isometry3<f64>,
+    /// The rough pose a technician would have measured.
+    pub rough: Isometry3<f64>,
+    pub captures: Vec<SimCapture>,
+    pub seed: u64,
+    /// The positioning lidar's model (beams, limits, noise).
+    pub positioning: SensorModel,
+    /// The acquisition lidar's model.
+    pub acquisition: SensorModel,
+    /// Whether range noise (and 1 mm rounding) was applied.
+    pub noise: bool,
+    /// Whether the room and platform were in the scene.
+    pub clutter: bool,
+}
+
+/// Runs the simulator. Deterministic in `config.seed`; the placements and
+/// poses do not depend on `noise`, so a noise-free run with the same seed
+/// gives the exact ranges of a noisy one.
+pub fn simulate(config: &SimConfig) -> Result<Simulation> {
+    config.positioning.validate()?;
+    config.acquisition.validate()?;
+    if config.frames == 0 {
+        return Err(Error::InvalidInput(
+            "simulate needs at least one frame".into(),
+        ));
+    }
+    // Scene choices and noise use separate ChaCha streams of the same seed.
+    let mut rng = ChaCha8Rng::seed_from_u64(config.seed);
+    let truth = match (config.truth, config.paper) {
+        (Some(t), _) => t,
+        (None, true) => paper_truth_pose().to_isometry(),
+        (None, false) => random_truth(&mut rng),
+    };
+    let rough = match (config.rough, config.paper) {
+        (Some(r), _) => r,
+        (None, true) => perturbed(&truth, &paper_rough_error()),
+        (None, false) => perturbed(&truth, &random_rough_error(&mut rng)),
+    };
+    check_pose(&truth, "true pose")?;
+    check_pose(&rough, "rough pose")?;
+    if config.clutter {
+        let sensor_origin = truth * nalgebra::Point3::origin();
+        for b in platform_boxes() {
+            if b.contains(&nalgebra::Point3::origin()) || b.contains(&sensor_origin) {
+                return Err(Error::InvalidInput(format!(
+                    "a lidar sits inside the platform body {b:?}; move the acquisition lidar"
+                )));
+            }
+        }
+    }
+    let placements = match &config.target_placements {
+        Some(list) => {
+            if list.is_empty() {
+                return Err(Error::InvalidInput("target_placements is empty".into()));
+            }
+            for p in list {
+                p.validate()?;
+            }
+            list.clone()
+        }
+        None => {
+            if config.placements == 0 {
+                return Err(Error::InvalidInput(
+                    "simulate needs at least one placement".into(),
+                ));
+            }
+            (0..config.placements)
+                .map(|_| {
+                    placement::random_placement(
+                        &mut rng,
+                        &config.positioning,
+                        &config.acquisition,
+                        &truth,
+                        config.clutter,
+                        config.tilted,
+                    )
+                })
+                .collect::<Result<Vec<_>>>()?
+        }
+    };
+    let captures = placements
+        .iter()
+        .enumerate()
+        .map(|(k, placement)| simulate_capture(config, &truth, k, *placement))
+        .collect();
+    Ok(Simulation {
+        positioning_from_acquisition: truth,
+        rough,
+        captures,
+        seed: config.seed,
+        positioning: config.positioning.clone(),
+        acquisition: config.acquisition.clone(),
+        noise: config.noise,
+        clutter: config.clutter,
+    })
+}
+
+fn check_pose(pose: &Isometry3<f64>, what: &str) -> Result<()> {
+    let h = pose.to_homogeneous();
+    if h.iter().all(|v| v.is_finite()) {
+        Ok(())
+    } else {
+        Err(Error::InvalidInput(format!(
+            "the {what} has a non-finite entry"
+        )))
+    }
+}
+
+/// One capture: cast once, then `config.frames` noisy (or exact) frames per sensor.
+fn simulate_capture(
+    config: &SimConfig,
+    truth: &Isometry3<f64>,
+    index: usize,
+    placement: TargetPlacement,
+) -> SimCapture {
+    let world_from_target = placement.world_from_target();
+    let scene = Scene::new(&world_from_target, config.clutter);
+    let p = labelled_scan(
+        &scene,
+        &config.positioning,
+        SensorRole::Positioning,
+        &Isometry3::identity(),
+    );
+    let a = labelled_scan(&scene, &config.acquisition, SensorRole::Acquisition, truth);
+    let mut noise_rng = ChaCha8Rng::seed_from_u64(config.seed);
+    noise_rng.set_stream(index as u64 + 1);
+    let positioning = frames_of(
+        &config.positioning,
+        SensorRole::Positioning,
+        &p.ranges_m,
+        config,
+        &mut noise_rng,
+    );
+    let acquisition = frames_of(
+        &config.acquisition,
+        SensorRole::Acquisition,
+        &a.ranges_m,
+        config,
+        &mut noise_rng,
+    );
+    SimCapture {
+        name: format!("placement_{}", index + 1),
+        capture: Capture {
+            positioning,
+            acquisition,
+        },
+        positioning_faces: p.faces,
+        acquisition_faces: a.faces,
+        placement,
+        world_from_target,
+    }
+}
+
+fn frames_of(
+    model: &SensorModel,
+    sensor: SensorRole,
+    exact_m: &[f64],
+    config: &SimConfig,
+    rng: &mut ChaCha8Rng,
+) -> Scan {
+    let frames = (0..config.frames)
+        .map(|k| ScanFrame {
+            stamp_s: Some(k as f64 * model.frame_period_s),
+            angle_min_rad: model.angle_min_rad,
+            angle_increment_rad: model.angle_increment_rad,
+            range_min_m: model.range_min_m,
+            range_max_m: model.range_max_m,
+            ranges_m: model.measure(exact_m, config.noise, rng),
+            intensities: None,
+        })
+        .collect();
+    Scan {
+        sensor: Some(sensor),
+        model: Some(model.model.clone()),
+        frames,
+    }
+}

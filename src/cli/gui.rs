@@ -1,0 +1,36 @@
+//! `dual-lidar-calib gui [CAPTURE_DIR...]`: opens the desktop GUI (also what
+//! the binary does without a subcommand).
+
+use std::path::PathBuf;
+
+/// Arguments of `gui`.
+#[derive(Debug, Default, clap::Args)]
+pub struct GuiArgs {
+    /// Capture directories to open (one per target placement).
+    pub captures: Vec<PathBuf>,
+    /// Rough pose file to read.
+    #[arg(long)]
+    pub rough: Option<PathBuf>,
+    /// Solve each capture as soon as it is loaded and assigned.
+    #[arg(long)]
+    pub solve: bool,
+    /// Do not reopen the last session on start (and do not read or write
+    /// the GUI's settings file).
+    #[arg(long)]
+    pub no_restore: bool,
+}
+
+pub fn run(args: GuiArgs) -> anyhow::Result<()> {
+    let config_dir = if args.no_restore {
+        None
+    } else {
+        dual_lidar_calib::gui::config::default_config_dir()
+    };
+    dual_lidar_calib::gui::run(dual_lidar_calib::gui::AppOptions {
+        captures: args.captures,
+        rough: args.rough,
+        solve: args.solve,
+        restore: !args.no_restore,
+        config_dir,
+    })
+}

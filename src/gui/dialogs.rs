@@ -1,0 +1,27 @@
+//! System file dialogs (rfd), run on a worker thread. Every dialog has a
+//! typed-path field beside it: under a bare X server (no portal, no zenity)
+//! rfd answers `None` at once.
+
+use std::path::PathBuf;
+
+use super::command::DialogPurpose;
+
+/// Shows the dialog for `purpose` and waits for the answer (call off the UI thread).
+pub fn pick(purpose: DialogPurpose) -> Option<PathBuf> {
+    let json = |d: rfd::FileDialog| d.add_filter("JSON", &["json"]);
+    let scans = |d: rfd::FileDialog| d.add_filter("Scan files", &["json", "csv"]);
+    let d = rfd::FileDialog::new();
+    match purpose {
+        DialogPurpose::CaptureDir => d.set_title("Open a capture directory").pick_folder(),
+        DialogPurpose::PositioningFile => scans(d.set_title("Positioning lidar scan file")).pick_file(),
+        DialogPurpose::AcquisitionFile => scans(d.set_title("Acquisition lidar scan file")).pick_file(),
+        DialogPurpose::RoughFile => json(d.set_title("Rough pose file")).pick_file(),
+        DialogPurpose::OpenSession => json(d.set_title("Open a session")).pick_file(),
+        DialogPurpose::SaveSession => json(d.set_title("Save the session"))
+            .set_file_name("session.json")
+            .save_file(),
+        DialogPurpose::ExportResult => json(d.set_title("Export the result"))
+            .set_file_name("calibration.json")
+            .save_file(),
+    }
+}

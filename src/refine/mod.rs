@@ -1,0 +1,376 @@
+//! Beyond the paper: the joint maximum-likelihood refinement over all
+//! placements, seeded by the closed form. Unknowns: the extrinsic (x, y,
+//! roll, pitch, yaw, and z where observable), each placement's target pose
+//! and, with enough placements, the target's three face angles. Residuals:
+//! each averaged beam's range against the range predicted to its face,
+//! weighted by its standard deviation, under a Cauchy loss.
+
+mod covariance;
+mod model;
+mod observations;
+mod problem;
+mod seed;
+
+pub use covariance::{correlation, direction_words, observability, strongest_correlation, Observability, AXES};
+pub use model::{isometry, pose_vector, predicted_range, Face, Observation, State, TargetShape};
+pub use observations::{observations, sensor_sigma_m, DEFAULT_ACQUISITION_SIGMA_M, DEFAULT_POSITIONING_SIGMA_M};
+pub use problem::{Problem, Slot, SolveReport};
+pub use seed::{seed_full, seed_level};
+
+use nalgebra::{Isometry3, Matrix6, Point3, Vector3};
+
+use crate::pipeline::PlacementAnalysis;
+use crate::solve::{PlacementSolution, ZPolicy};
+use crate::{Error, Result};
+
+/// Which degrees of freedom the target geometry can pin.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum RefineMode {
+    /// The paper's setup: level positioning lidar, vertical faces A and B,
+    /// horizontal C. Targets have x, y, height and yaw; z of the extrinsic
+    /// is held (rough or measured).
+    #[default]
+    Level,
+    /// Tilted target placements (no face horizontal, two or more): all six
+    /// extrinsic axes and full target poses; the positioning lidar need not be level.
+    Full6Dof,
+}
+
+/// Refinement settings.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RefineSettings {
+    pub mode: RefineMode,
+    /// In level mode, the held z (the rough one or a measured one).
+    pub z: ZPolicy,
+    /// Estimate the target's face angles: `None` = when there are 3 or more placements.
+    pub estimate_shape: Option<bool>,
+    /// Cauchy loss scale in standard deviations.
+    pub loss_scale: f64,
+    pub max_iterations: usize,
+    /// Warn when a face angle is further than this from 90° (rad).
+    pub face_angle_tolerance_rad: f64,
+    /// Flag a placement whose residual RMS exceeds this many times the median.
+    pub outlier_ratio: f64,
+}
+
+impl Default for RefineSettings {
+    fn default() -> Self {
+        RefineSettings {
+            mode: RefineMode::Level,
+            z: ZPolicy::Rough,
+            estimate_shape: None,
+            loss_scale: 3.0,
+            max_iterations: 50,
+            face_angle_tolerance_rad: 0.5f64.to_radians(),
+            outlier_ratio: 2.0,
+        }
+    }
+}
+
+/// Per-placement diagnostics under the joint solution.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlacementDiagnostics {
+    pub observations: usize,
+    /// RMS of the range residuals (m) of the positioning and acquisition beams.
+    pub residual_rms_m: [f64; 2],
+    /// RMS of the normalised residuals (1 when the noise model fits).
+    pub normalized_rms: f64,
+    /// Mean distance of the acquisition points to their refined faces (m), per face A, B, C and all.
+    pub f_cop_m: [f64; 4],
+    pub outlier: bool,
+    /// `positioning_from_target` as estimated.
+    pub positioning_from_target: Isometry3<f64>,
+}
+
+/// The estimated face angles of the target.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ShapeEstimate {
+    /// Dihedral angles A|B, A|C, B|C (rad).
+    pub dihedral_rad: [f64; 3],
+    /// Their 1-sigma (rad).
+    pub sigma_rad: [f64; 3],
+}
+
+/// The joint solution with its uncertainty.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Refinement {
+    pub positioning_from_acquisition: Isometry3<f64>,
+    pub mode: RefineMode,
+    /// Which of x, y, z, roll, pitch, yaw were estimated (the rest held).
+    pub estimated: [bool; 6],
+    /// 1-sigma per axis (m, rad); `None` for a held axis.
+    pub sigma: [Option<f64>; 6],
+    /// Covariance of `[x, y, z, roll, pitch, yaw]` (zero for held axes).
+    pub covariance: Matrix6<f64>,
+    pub correlation: Matrix6<f64>,
+    /// The strongest correlation between estimated axes `(i, j, ρ)`.
+    pub strongest_correlation: Option<(usize, usize, f64)>,
+    pub observability: Observability,
+    pub shape: Option<ShapeEstimate>,
+    /// The target shape used (estimated, or perfect when held).
+    pub target_shape: TargetShape,
+    pub placements: Vec<PlacementDiagnostics>,
+    /// `sqrt(Σ s² / (m − n))` over the inliers: 1 when the noise model fits.
+    pub residual_scale: f64,
+    pub report: SolveReport,
+    /// Observability and target warnings in words.
+    pub notes: Vec<String>,
+}
+
+/// Residuals beyond this many sigma are left out of the covariance.
+const INLIER_LIMIT: f64 = 9.0;
+
+/// The free slots for a mode.
+pub fn free_slots(mode: RefineMode, placements: usize, shape: bool) -> Vec<Slot> {
+    let mut free = Vec::new();
+    let (extrinsic, target): (&[usize], &[usize]) = match mode {
+        RefineMode::Level => (&[0, 1, 3, 4, 5], &[0, 1, 2, 5]),
+        RefineMode::Full6Dof => (&[0, 1, 2, 3, 4, 5], &[0, 1, 2, 3, 4, 5]),
+    };
+    free.extend(extrinsic.iter().map(|&i| Slot::Extrinsic(i)));
+    for j in 0..placements {
+        free.extend(target.iter().map(|&i| Slot::Target(j, i)));
+    }
+    if shape {
+        free.extend((0..3).map(Slot::Shape));
+    }
+    free
+}
+
+/// Solves the problem from `state` and evaluates uncertainty and diagnostics.
+pub fn refine_problem(problem: &Problem, mut state: State, settings: &RefineSettings) -> Result<Refinement> {
+    let report = problem.solve(&mut state, settings.max_iterations);
+    let normal = problem.normal_equations(&state, false, INLIER_LIMIT * settings.loss_scale);
+    let residuals = problem.residuals(&state);
+    let inliers: Vec<f64> = residuals
+        .iter()
+        .copied()
+        .filter(|s| s.abs() < INLIER_LIMIT * settings.loss_scale)
+        .collect();
+    let dof = inliers.len().saturating_sub(problem.free.len()).max(1) as f64;
+    let residual_scale = (inliers.iter().map(|s| s * s).sum::<f64>() / dof).sqrt();
+    let information_inverse = normal
+        .h
+        .clone()
+        .try_inverse()
+        .filter(|m| m.iter().all(|v| v.is_finite()))
+        .ok_or_else(|| {
+            Error::Rejected(
+                "the joint problem is singular: the placements do not determine the pose (see the observability notes)".into(),
+            )
+        })?;
+    let covariance_full = information_inverse * residual_scale.powi(2);
+    let mut estimated = [false; 6];
+    for slot in &problem.free {
+        if let Slot::Extrinsic(i) = slot {
+            estimated[*i] = true;
+        }
+    }
+    let covariance = covariance::extrinsic_covariance(&problem.free, &covariance_full);
+    let sigma: [Option<f64>; 6] =
+        std::array::from_fn(|i| estimated[i].then(|| covariance[(i, i)].max(0.0).sqrt()));
+    let correlation = covariance::correlation(&covariance);
+    let strongest = covariance::strongest_correlation(&correlation, &estimated);
+    let observability = covariance::observability(&covariance, &estimated);
+    let shape = shape_estimate(problem, &state, &covariance_full);
+    let placements = diagnostics(problem, &state, &residuals, settings);
+    let mut refinement = Refinement {
+        positioning_from_acquisition: isometry(&state.extrinsic),
+        mode: settings.mode,
+        estimated,
+        sigma,
+        covariance,
+        correlation,
+        strongest_correlation: strongest,
+        observability,
+        shape,
+        target_shape: TargetShape::from_array(state.shape),
+        placements,
+        residual_scale,
+        report,
+        notes: Vec::new(),
+    };
+    refinement.notes = notes(&refinement, settings);
+    Ok(refinement)
+}
+
+fn shape_estimate(problem: &Problem, state: &State, cov: &nalgebra::DMatrix<f64>) -> Option<ShapeEstimate> {
+    let cols: Vec<usize> = problem
+        .free
+        .iter()
+        .enumerate()
+        .filter_map(|(k, s)| matches!(s, Slot::Shape(_)).then_some(k))
+        .collect();
+    if cols.len() != 3 {
+        return None;
+    }
+    let dihedral_rad = TargetShape::from_array(state.shape).dihedral_angles_rad();
+    // Each dihedral angle moves one-for-one with its own shape parameter.
+    let sigma_rad = [0, 1, 2].map(|i| cov[(cols[i], cols[i])].max(0.0).sqrt());
+    Some(ShapeEstimate { dihedral_rad, sigma_rad })
+}
+
+fn diagnostics(problem: &Problem, state: &State, residuals: &[f64], settings: &RefineSettings) -> Vec<PlacementDiagnostics> {
+    let normals = TargetShape::from_array(state.shape).normals();
+    let extrinsic = isometry(&state.extrinsic);
+    let mut out: Vec<PlacementDiagnostics> = state
+        .targets
+        .iter()
+        .enumerate()
+        .map(|(j, t)| {
+            let target = isometry(t);
+            let mut sums = [0.0; 2];
+            let mut counts = [0usize; 2];
+            let mut norm_sum = 0.0;
+            let mut cop = [0.0; 3];
+            let mut cop_n = [0usize; 3];
+            for (obs, s) in problem.observations.iter().zip(residuals).filter(|(o, _)| o.placement == j) {
+                let k = usize::from(obs.sensor == crate::scan::SensorRole::Acquisition);
+                sums[k] += (s * obs.sigma_m).powi(2);
+                counts[k] += 1;
+                norm_sum += s * s;
+                if k == 1 {
+                    let p = extrinsic
+                        * Point3::new(obs.range_m * obs.bearing_rad.cos(), obs.range_m * obs.bearing_rad.sin(), 0.0);
+                    let n = target.rotation * normals[obs.face.index()];
+                    let d = (p.coords - target.translation.vector).dot(&n).abs();
+                    cop[obs.face.index()] += d;
+                    cop_n[obs.face.index()] += 1;
+                }
+            }
+            let rms = |k: usize| if counts[k] == 0 { f64::NAN } else { (sums[k] / counts[k] as f64).sqrt() };
+            let mean = |s: f64, n: usize| if n == 0 { f64::NAN } else { s / n as f64 };
+            let total_n = counts[0] + counts[1];
+            PlacementDiagnostics {
+                observations: total_n,
+                residual_rms_m: [rms(0), rms(1)],
+                normalized_rms: (norm_sum / total_n.max(1) as f64).sqrt(),
+                f_cop_m: [
+                    mean(cop[0], cop_n[0]),
+                    mean(cop[1], cop_n[1]),
+                    mean(cop[2], cop_n[2]),
+                    mean(cop.iter().sum(), cop_n.iter().sum()),
+                ],
+                outlier: false,
+                positioning_from_target: target,
+            }
+        })
+        .collect();
+    if out.len() >= 3 {
+        let mut rms: Vec<f64> = out.iter().map(|d| d.normalized_rms).collect();
+        rms.sort_by(f64::total_cmp);
+        let median = rms[rms.len() / 2];
+        for d in &mut out {
+            d.outlier = d.normalized_rms > settings.outlier_ratio * median.max(1.0);
+        }
+    }
+    out
+}
+
+fn notes(r: &Refinement, settings: &RefineSettings) -> Vec<String> {
+    let mut notes = Vec::new();
+    if r.mode == RefineMode::Level {
+        notes.push(match settings.z {
+            ZPolicy::Rough => "z is not observable with vertical faces and a horizontal floor face: kept from the rough pose (give a measured height with --z, or place the target tilted for a full 6-DoF solve)".to_string(),
+            ZPolicy::Measured(_) => "z is not observable with vertical faces: the measured height given is used".to_string(),
+        });
+    }
+    if r.observability.rank_deficient {
+        notes.push(format!(
+            "{} is not determined by these placements: add a placement turned by ~30° about the vertical (and, in 6-DoF mode, tilted another way)",
+            direction_words(&r.observability.weakest_direction)
+        ));
+    } else if r.placements.len() == 1 {
+        notes.push(format!(
+            "one placement: the weakest direction is {}; a second placement turned by ~30° and moved sideways shrinks it",
+            direction_words(&r.observability.weakest_direction)
+        ));
+    }
+    for (j, d) in r.placements.iter().enumerate() {
+        if d.outlier {
+            notes.push(format!(
+                "placement {} fits worse than the others (normalised residual RMS {:.2}): check its assignment or exclude it",
+                j + 1,
+                d.normalized_rms
+            ));
+        }
+    }
+    if let Some(shape) = &r.shape {
+        for (name, angle) in ["A|B", "A|C", "B|C"].iter().zip(shape.dihedral_rad) {
+            let off = angle - std::f64::consts::FRAC_PI_2;
+            if off.abs() > settings.face_angle_tolerance_rad {
+                notes.push(format!(
+                    "target faces {name} meet at {:.2}° (more than {:.2}° off 90°): the target is not square",
+                    angle.to_degrees(),
+                    settings.face_angle_tolerance_rad.to_degrees()
+                ));
+            }
+        }
+    }
+    notes
+}
+
+/// Refines the calibration of several prepared placements, seeded by their
+/// closed-form solutions (level mode) or by the rough pose (6-DoF mode).
+pub fn refine(
+    analyses: &[&PlacementAnalysis],
+    closed_form: &[&PlacementSolution],
+    seed_extrinsic: &Isometry3<f64>,
+    rough: &Isometry3<f64>,
+    settings: &RefineSettings,
+) -> Result<Refinement> {
+    if analyses.is_empty() {
+        return Err(Error::InvalidInput("no placement to refine".into()));
+    }
+    let mut all = Vec::new();
+    for (j, a) in analyses.iter().enumerate() {
+        all.extend(observations(a, j));
+    }
+    let shape = settings.estimate_shape.unwrap_or(analyses.len() >= 3);
+    let state = match settings.mode {
+        RefineMode::Level => seed_level(closed_form, seed_extrinsic, settings.z)?,
+        RefineMode::Full6Dof => seed_full(analyses, rough)?,
+    };
+    let problem = Problem {
+        observations: all,
+        free: free_slots(settings.mode, analyses.len(), shape),
+        loss_scale: settings.loss_scale,
+    };
+    refine_problem(&problem, state, settings)
+}
+
+/// Unit vector helper for seeds.
+pub(crate) fn yaw_of(v: &Vector3<f64>) -> f64 {
+    v.y.atan2(v.x)
+}
+
+/// Mean distance (m) of the acquisition points of `analyses` under
+/// `extrinsic` to the refined target faces, per face A, B, C and all
+/// (pooled over the placements): `f_cop` against the estimated target.
+pub fn f_cop_against_refined_target(
+    analyses: &[&PlacementAnalysis],
+    refinement: &Refinement,
+    extrinsic: &Isometry3<f64>,
+) -> [f64; 4] {
+    let normals = refinement.target_shape.normals();
+    let mut sums = [0.0; 3];
+    let mut counts = [0usize; 3];
+    for (j, a) in analyses.iter().enumerate() {
+        let Some(d) = refinement.placements.get(j) else { continue };
+        let target = d.positioning_from_target;
+        for obs in observations(a, j).iter().filter(|o| o.sensor == crate::scan::SensorRole::Acquisition) {
+            let p = extrinsic * Point3::new(obs.range_m * obs.bearing_rad.cos(), obs.range_m * obs.bearing_rad.sin(), 0.0);
+            let n = target.rotation * normals[obs.face.index()];
+            sums[obs.face.index()] += (p.coords - target.translation.vector).dot(&n).abs();
+            counts[obs.face.index()] += 1;
+        }
+    }
+    let mean = |s: f64, n: usize| if n == 0 { f64::NAN } else { s / n as f64 };
+    [
+        mean(sums[0], counts[0]),
+        mean(sums[1], counts[1]),
+        mean(sums[2], counts[2]),
+        mean(sums.iter().sum(), counts.iter().sum()),
+    ]
+}

@@ -1,0 +1,169 @@
+//! The measurement model of the joint refinement: each averaged beam's range
+//! predicted from the extrinsic, its placement's target pose and the
+//! target's shape (the three face angles).
+//!
+//! Target frame: origin at the vertex, face A the plane `y = 0`, face B
+//! `x = 0`, face C `z = 0`, the lidars inside the corner (`x, y, z > 0`), so
+//! the faces' normals toward the lidars are `+e2`, `+e1`, `+e3`.
+
+use nalgebra::{Isometry3, Point3, Vector3};
+
+use crate::geometry::Pose;
+use crate::scan::SensorRole;
+
+/// A target face.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Face {
+    A,
+    B,
+    C,
+}
+
+impl Face {
+    pub const ALL: [Face; 3] = [Face::A, Face::B, Face::C];
+
+    pub fn index(self) -> usize {
+        match self {
+            Face::A => 0,
+            Face::B => 1,
+            Face::C => 2,
+        }
+    }
+}
+
+/// One averaged beam on one face.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Observation {
+    /// Which placement (index into the problem's placements).
+    pub placement: usize,
+    pub sensor: SensorRole,
+    pub face: Face,
+    pub bearing_rad: f64,
+    /// Mean range over the frames (m).
+    pub range_m: f64,
+    /// Standard deviation of that mean (m): per-frame noise / √frames.
+    pub sigma_m: f64,
+}
+
+/// The target's departure from a perfect trihedral (rad): `ab` tilts
+/// `n_A` toward `n_B`, `ac` tilts `n_A` toward `n_C`, `bc` tilts `n_C` toward `n_B`.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct TargetShape {
+    pub ab: f64,
+    pub ac: f64,
+    pub bc: f64,
+}
+
+impl TargetShape {
+    pub fn from_array(v: [f64; 3]) -> Self {
+        TargetShape {
+            ab: v[0],
+            ac: v[1],
+            bc: v[2],
+        }
+    }
+
+    /// Unit normals of faces A, B, C in the target frame.
+    pub fn normals(&self) -> [Vector3<f64>; 3] {
+        let n_a = Vector3::new(self.ab, 1.0, self.ac).normalize();
+        let n_b = Vector3::x();
+        let n_c = Vector3::new(self.bc, 0.0, 1.0).normalize();
+        [n_a, n_b, n_c]
+    }
+
+    /// Dihedral angles (rad) between the faces A|B, A|C, B|C (π/2 when perfect).
+    pub fn dihedral_angles_rad(&self) -> [f64; 3] {
+        let [a, b, c] = self.normals();
+        let dihedral = |u: &Vector3<f64>, v: &Vector3<f64>| (-u.dot(v)).clamp(-1.0, 1.0).acos();
+        [dihedral(&a, &b), dihedral(&a, &c), dihedral(&b, &c)]
+    }
+}
+
+/// Everything the ranges depend on: the extrinsic and every target pose,
+/// each as `[x, y, z, roll, pitch, yaw]` (m, rad, REP-103), and the shape.
+#[derive(Debug, Clone, PartialEq)]
+pub struct State {
+    /// `positioning_from_acquisition`.
+    pub extrinsic: [f64; 6],
+    /// `positioning_from_target` per placement.
+    pub targets: Vec<[f64; 6]>,
+    pub shape: [f64; 3],
+}
+
+/// A pose vector `[x, y, z, roll, pitch, yaw]` as an isometry.
+pub fn isometry(v: &[f64; 6]) -> Isometry3<f64> {
+    Pose::new([v[0], v[1], v[2]], [v[3], v[4], v[5]]).to_isometry()
+}
+
+/// An isometry as `[x, y, z, roll, pitch, yaw]`.
+pub fn pose_vector(iso: &Isometry3<f64>) -> [f64; 6] {
+    let p = Pose::from_isometry(iso);
+    [
+        p.xyz_m[0], p.xyz_m[1], p.xyz_m[2], p.rpy_rad[0], p.rpy_rad[1], p.rpy_rad[2],
+    ]
+}
+
+/// The predicted range of a beam of `sensor` at `bearing_rad` to `face`;
+/// `None` when the beam runs parallel to the face.
+pub fn predicted_range(
+    sensor_pose: &Isometry3<f64>,
+    target_pose: &Isometry3<f64>,
+    normals: &[Vector3<f64>; 3],
+    face: Face,
+    bearing_rad: f64,
+) -> Option<f64> {
+    let n = target_pose.rotation * normals[face.index()];
+    let d = n.dot(&target_pose.translation.vector);
+    let origin = Point3::from(sensor_pose.translation.vector);
+    let u = sensor_pose.rotation * Vector3::new(bearing_rad.cos(), bearing_rad.sin(), 0.0);
+    let denom = n.dot(&u);
+    if denom.abs() < 1e-9 {
+        return None;
+    }
+    Some((d - n.dot(&origin.coords)) / denom)
+}
+
+/// `(measured − predicted) / σ` for one observation, from raw vectors.
+pub fn normalized_residual(
+    obs: &Observation,
+    extrinsic: &[f64; 6],
+    target: &[f64; 6],
+    shape: &[f64; 3],
+) -> f64 {
+    let sensor_pose = match obs.sensor {
+        SensorRole::Positioning => Isometry3::identity(),
+        SensorRole::Acquisition => isometry(extrinsic),
+    };
+    let normals = TargetShape::from_array(*shape).normals();
+    match predicted_range(&sensor_pose, &isometry(target), &normals, obs.face, obs.bearing_rad) {
+        Some(r) if r.is_finite() => (obs.range_m - r) / obs.sigma_m,
+        // Parallel or behind: a large residual that the robust loss caps.
+        _ => 1e6,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn perfect_shape_has_right_angles() {
+        let angles = TargetShape::default().dihedral_angles_rad();
+        for a in angles {
+            assert!((a - std::f64::consts::FRAC_PI_2).abs() < 1e-12);
+        }
+        let bent = TargetShape { ab: 0.01, ac: 0.0, bc: 0.0 }.dihedral_angles_rad();
+        assert!((bent[0] - std::f64::consts::FRAC_PI_2 - 0.01).abs() < 1e-4, "{bent:?}");
+    }
+
+    #[test]
+    fn range_to_a_face_ahead() {
+        // Face B (x = 0 in the target frame) 2 m ahead, facing the lidar.
+        let target = isometry(&[2.0, 0.0, 0.0, 0.0, 0.0, std::f64::consts::PI]);
+        let normals = TargetShape::default().normals();
+        let r = predicted_range(&Isometry3::identity(), &target, &normals, Face::B, 0.0).unwrap();
+        assert!((r - 2.0).abs() < 1e-12);
+        let r = predicted_range(&Isometry3::identity(), &target, &normals, Face::B, 0.5).unwrap();
+        assert!((r - 2.0 / 0.5f64.cos()).abs() < 1e-12);
+    }
+}
