@@ -103,3 +103,46 @@ fn auto_assignment_loses_almost_nothing_on_random_rigs() {
 fn auto_assignment_loses_almost_nothing_on_the_paper_rig() {
     assert_auto_close_to_true_labels(true, 5000);
 }
+
+/// The joint refinement keeps an exact answer exact (it is seeded by the
+/// closed form and must not drift), and reports a near-zero uncertainty.
+#[test]
+fn noise_free_refinement_stays_exact() {
+    use dual_lidar_calib::pipeline::{analyse_capture, PlacementAnalysis};
+    use dual_lidar_calib::refine::{refine, RefineSettings};
+    use dual_lidar_calib::solve::{combine_placements, solve_placement, PlacementSolution};
+    let sim = simulate(&SimConfig {
+        placements: 3,
+        ..noise_free(11, true)
+    })
+    .unwrap();
+    let truth = sim.positioning_from_acquisition;
+    let settings = settings_with_true_z(truth.translation.vector.z);
+    let analyses: Vec<PlacementAnalysis> = sim
+        .captures
+        .iter()
+        .map(|c| analyse_capture(&c.capture, None, &sim.rough, &settings).unwrap())
+        .collect();
+    let solutions: Vec<PlacementSolution> = analyses
+        .iter()
+        .map(|a| solve_placement(&a.face_points, &sim.rough, &settings.solve).unwrap())
+        .collect();
+    let seed = combine_placements(&solutions.iter().map(|s| s.positioning_from_acquisition).collect::<Vec<_>>())
+        .unwrap()
+        .positioning_from_acquisition;
+    let r = refine(
+        &analyses.iter().collect::<Vec<_>>(),
+        &solutions.iter().collect::<Vec<_>>(),
+        &seed,
+        &sim.rough,
+        &RefineSettings {
+            z: settings.solve.z,
+            ..RefineSettings::default()
+        },
+    )
+    .unwrap();
+    assert_exact(pose_error(&r.positioning_from_acquisition, &truth), "refined");
+    assert_eq!(r.estimated, [true, true, false, true, true, true]);
+    assert!(r.sigma[2].is_none());
+    assert!(r.report.converged);
+}

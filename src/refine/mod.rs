@@ -43,7 +43,10 @@ pub struct RefineSettings {
     pub mode: RefineMode,
     /// In level mode, the held z (the rough one or a measured one).
     pub z: ZPolicy,
-    /// Estimate the target's face angles: `None` = when there are 3 or more placements.
+    /// Estimate the target's face angles: `None` = when there are 3 or more
+    /// placements. Off by default: with placements turned only a little
+    /// apart the angles trade off against roll and pitch and inflate their
+    /// uncertainty many times; the CLI checks them in a separate solve.
     pub estimate_shape: Option<bool>,
     /// Cauchy loss scale in standard deviations.
     pub loss_scale: f64,
@@ -59,7 +62,7 @@ impl Default for RefineSettings {
         RefineSettings {
             mode: RefineMode::Level,
             z: ZPolicy::Rough,
-            estimate_shape: None,
+            estimate_shape: Some(false),
             loss_scale: 3.0,
             max_iterations: 50,
             face_angle_tolerance_rad: 0.5f64.to_radians(),

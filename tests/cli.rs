@@ -1,0 +1,80 @@
+//! The CLI on the bundled sample capture: the result file is complete,
+//! close to the simulator's truth, and honest about what it held.
+
+use std::path::Path;
+use std::process::Command;
+
+use dual_lidar_calib::io::result_file::read_result;
+
+const BIN: &str = env!("CARGO_BIN_EXE_dual-lidar-calib");
+
+fn sample(name: &str) -> String {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("sample_scans/paper")
+        .join(name)
+        .display()
+        .to_string()
+}
+
+fn solve(extra: &[&str]) -> (dual_lidar_calib::io::result_file::ResultFile, String) {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("result.json");
+    let output = Command::new(BIN)
+        .arg("solve")
+        .args([sample("placement_1"), sample("placement_2"), sample("placement_3")])
+        .args(["--rough", &sample("rough.json"), "--out", out.to_str().unwrap()])
+        .args(extra)
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&output.stdout).to_string();
+    assert!(output.status.success(), "{stdout}\n{}", String::from_utf8_lossy(&output.stderr));
+    (read_result(&out).unwrap(), stdout)
+}
+
+#[test]
+fn refined_result_is_close_to_truth_and_reports_sigma() {
+    let (result, stdout) = solve(&[]);
+    let truth = dual_lidar_calib::sim::read_truth(Path::new(&sample("truth.json"))).unwrap();
+    let sigma = result.sigma.expect("refinement gives sigma");
+    assert!(sigma.z.is_none(), "z is held in level mode");
+    let s = [sigma.x, sigma.y, None, sigma.roll, sigma.pitch, sigma.yaw];
+    for i in [0usize, 1] {
+        let err = result.xyz[i] - truth.xyz[i];
+        let sd = s[i].unwrap();
+        assert!(sd > 1e-5 && sd < 0.01, "axis {i}: sigma {sd}");
+        assert!(err.abs() < 4.0 * sd, "axis {i}: error {err} vs sigma {sd}");
+    }
+    for i in 0..3 {
+        let err = result.rpy[i] - truth.rpy[i];
+        let sd = s[3 + i].unwrap();
+        assert!(err.abs() < 4.0 * sd, "rpy {i}: error {err} vs sigma {sd}");
+    }
+    assert_eq!(result.z_source, "rough");
+    assert!(result.f_cop_m.after.all < 0.25 * result.f_cop_m.before.all);
+    let refinement = result.refinement.unwrap();
+    assert_eq!(refinement.held, vec!["z".to_string()]);
+    assert_eq!(refinement.placements.len(), 3);
+    assert!(refinement.converged);
+    assert!((refinement.residual_scale - 1.0).abs() < 0.2, "{}", refinement.residual_scale);
+    let (a, b, _) = refinement.strongest_correlation.unwrap();
+    assert_eq!((a.as_str(), b.as_str()), ("x", "pitch"));
+    assert_eq!(result.placements.len(), 3);
+    assert!(result.placements.iter().all(|p| p.roots.len() == 2 && p.roots[p.chosen_root].chosen));
+    assert!(stdout.contains("1-sigma"), "{stdout}");
+}
+
+#[test]
+fn closed_form_only_and_exclusion() {
+    let (closed, _) = solve(&["--no-refine"]);
+    assert!(closed.sigma.is_none() && closed.refinement.is_none());
+    assert_eq!(closed.estimator, "closed form");
+    let (excluded, stdout) = solve(&["--exclude", "2"]);
+    let r = excluded.refinement.unwrap();
+    assert_eq!(r.excluded, vec![2]);
+    assert_eq!(r.placements.len(), 2);
+    assert_eq!(excluded.placements.len(), 2);
+    assert!(stdout.contains("excluded"), "{stdout}");
+    let (measured, _) = solve(&["--z", "0.95"]);
+    assert_eq!(measured.z_source, "measured");
+    assert!((measured.xyz[2] - 0.95).abs() < 1e-12);
+}
