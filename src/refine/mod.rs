@@ -143,7 +143,24 @@ pub fn free_slots(mode: RefineMode, placements: usize, shape: bool) -> Vec<Slot>
 
 /// Solves the problem from `state` and evaluates uncertainty and diagnostics.
 pub fn refine_problem(problem: &Problem, mut state: State, settings: &RefineSettings) -> Result<Refinement> {
-    let report = problem.solve(&mut state, settings.max_iterations);
+    let first = problem.solve(&mut state, settings.max_iterations);
+    // Beams at segment ends may sit on the neighbouring face; their residuals
+    // are only a few sigma, so the loss down-weights but does not reject
+    // them, and they all pull one way. Give each beam the face that predicts
+    // its range best, then solve again.
+    let (relabelled, moved) = relabel(problem, &state);
+    let problem = &relabelled;
+    let report = if moved > 0 {
+        let second = problem.solve(&mut state, settings.max_iterations);
+        SolveReport {
+            iterations: first.iterations + second.iterations,
+            converged: second.converged,
+            initial_cost: first.initial_cost,
+            final_cost: second.final_cost,
+        }
+    } else {
+        first
+    };
     let normal = problem.normal_equations(&state, false, INLIER_LIMIT * settings.loss_scale);
     let residuals = problem.residuals(&state);
     let inliers: Vec<f64> = residuals
@@ -195,7 +212,44 @@ pub fn refine_problem(problem: &Problem, mut state: State, settings: &RefineSett
         notes: Vec::new(),
     };
     refinement.notes = notes(&refinement, settings);
+    if moved > 0 {
+        refinement.notes.push(format!(
+            "{moved} beam(s) at segment ends fit a neighbouring face better and were moved to it"
+        ));
+    }
     Ok(refinement)
+}
+
+/// The problem with every observation on the face (of its lidar's faces)
+/// whose plane predicts its range best, and how many moved.
+fn relabel(problem: &Problem, state: &State) -> (Problem, usize) {
+    let mut out = problem.clone();
+    let mut moved = 0;
+    for obs in &mut out.observations {
+        let Some(target) = state.targets.get(obs.placement) else {
+            continue;
+        };
+        let faces: &[Face] = match obs.sensor {
+            crate::scan::SensorRole::Positioning => &[Face::A, Face::B],
+            crate::scan::SensorRole::Acquisition => &Face::ALL,
+        };
+        let fit = |face: Face| {
+            let o = Observation { face, ..*obs };
+            model::normalized_residual(&o, &state.extrinsic, target, &state.shape).abs()
+        };
+        let current = fit(obs.face);
+        if let Some(best) = faces
+            .iter()
+            .copied()
+            .min_by(|a, b| fit(*a).total_cmp(&fit(*b)))
+        {
+            if best != obs.face && fit(best) < current {
+                obs.face = best;
+                moved += 1;
+            }
+        }
+    }
+    (out, moved)
 }
 
 fn shape_estimate(problem: &Problem, state: &State, cov: &nalgebra::DMatrix<f64>) -> Option<ShapeEstimate> {
