@@ -78,3 +78,40 @@ fn closed_form_only_and_exclusion() {
     assert_eq!(measured.z_source, "measured");
     assert!((measured.xyz[2] - 0.95).abs() < 1e-12);
 }
+
+#[test]
+fn tilted_placements_solve_all_six_axes() {
+    let dir = tempfile::tempdir().unwrap();
+    let sim = dir.path().join("tilted");
+    let status = Command::new(BIN)
+        .args(["simulate", "--tilted", "--placements", "3", "--frames", "20", "--seed", "3", "--out"])
+        .arg(&sim)
+        .output()
+        .unwrap();
+    assert!(status.status.success(), "{}", String::from_utf8_lossy(&status.stderr));
+    let out = dir.path().join("result.json");
+    let output = Command::new(BIN)
+        .arg("solve")
+        .args((1..=3).map(|i| sim.join(format!("placement_{i}"))))
+        .arg("--rough")
+        .arg(sim.join("rough.json"))
+        .arg("--out")
+        .arg(&out)
+        .args(["--mode", "6dof"])
+        .output()
+        .unwrap();
+    assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
+    let result = read_result(&out).unwrap();
+    let truth = dual_lidar_calib::sim::read_truth(&sim.join("truth.json")).unwrap();
+    assert_eq!(result.z_source, "estimated");
+    let r = result.refinement.unwrap();
+    assert!(r.held.is_empty(), "{:?}", r.held);
+    let s = result.sigma.unwrap();
+    let sigma = [s.x, s.y, s.z, s.roll, s.pitch, s.yaw].map(|v| v.unwrap());
+    let est = [result.xyz[0], result.xyz[1], result.xyz[2], result.rpy[0], result.rpy[1], result.rpy[2]];
+    let tru = [truth.xyz[0], truth.xyz[1], truth.xyz[2], truth.rpy[0], truth.rpy[1], truth.rpy[2]];
+    for i in 0..6 {
+        assert!((est[i] - tru[i]).abs() < 5.0 * sigma[i], "axis {i}: {} vs {} (σ {})", est[i], tru[i], sigma[i]);
+    }
+    assert!(result.f_cop_m.after.all < 0.2 * result.f_cop_m.before.all);
+}

@@ -10,7 +10,9 @@ use dual_lidar_calib::io::{load_capture_dir, read_rough_pose};
 use dual_lidar_calib::pipeline::{
     analyse_capture, combine, solve_capture, Calibration, PipelineSettings, PlacementAnalysis, PlacementOutcome,
 };
-use dual_lidar_calib::refine::{refine, RefineMode, RefineSettings};
+use dual_lidar_calib::advise::{next_placement, AdviceSetup};
+use dual_lidar_calib::refine::{refine, sensor_sigma_m, RefineMode, RefineSettings, Refinement};
+use dual_lidar_calib::scan::SensorRole;
 use dual_lidar_calib::solve::PlacementSolution;
 use nalgebra::Isometry3;
 use dual_lidar_calib::segment::SegmentMethod;
@@ -186,6 +188,7 @@ pub fn run(args: SolveArgs) -> anyhow::Result<()> {
         if !args.estimate_target_angles && analyses.len() >= 3 {
             refinement.notes.extend(target_check(&analyses, &solutions, &calibration, &rough, &refine_settings));
         }
+        refinement.notes.extend(advice_note(&analyses, &refinement, &refine_settings));
         let used: Vec<usize> = (0..calibration.placements.len()).collect();
         result = with_refinement(result, &calibration, &refinement, &used, &excluded);
     }
@@ -229,6 +232,27 @@ fn target_check(
         .collect()
 }
 
+/// Which further placement would shrink the largest bound, in words: the
+/// paper's lidar models with this capture's frames and noise, the floor
+/// just below the lowest estimated face C.
+fn advice_note(analyses: &[&PlacementAnalysis], refinement: &Refinement, settings: &RefineSettings) -> Option<String> {
+    let first = analyses.first()?;
+    let mut setup = AdviceSetup::paper();
+    setup.frames = first.positioning.averaged.n_frames.max(1);
+    setup.sigma_m = [
+        sensor_sigma_m(first, SensorRole::Positioning),
+        sensor_sigma_m(first, SensorRole::Acquisition),
+    ];
+    setup.shape = refinement.shape.is_some();
+    let targets: Vec<Isometry3<f64>> = refinement.placements.iter().map(|d| d.positioning_from_target).collect();
+    let lowest = targets.iter().map(|t| t.translation.vector.z).fold(f64::INFINITY, f64::min);
+    setup.floor_z_m = lowest.is_finite().then_some(lowest - 0.02);
+    match next_placement(&setup, &refinement.positioning_from_acquisition, &targets, settings.mode) {
+        Ok(advice) => advice.first().map(|a| format!("next placement: {}", a.words)),
+        Err(_) => None,
+    }
+}
+
 /// `--mode 6dof`: tilted placements, all six axes, seeded by the rough pose.
 fn run_full(args: &SolveArgs, settings: &PipelineSettings, rough: &Isometry3<f64>) -> anyhow::Result<()> {
     anyhow::ensure!(!args.no_refine, "--mode 6dof is a refinement; it cannot run with --no-refine");
@@ -245,7 +269,9 @@ fn run_full(args: &SolveArgs, settings: &PipelineSettings, rough: &Isometry3<f64
         loaded.push((dir.clone(), analysis));
     }
     let analyses: Vec<&PlacementAnalysis> = loaded.iter().map(|(_, a)| a).collect();
-    let refinement = refine(&analyses, &[], rough, rough, &refine_settings(args, settings)).context("joint 6-DoF refinement")?;
+    let refine_settings = refine_settings(args, settings);
+    let mut refinement = refine(&analyses, &[], rough, rough, &refine_settings).context("joint 6-DoF refinement")?;
+    refinement.notes.extend(advice_note(&analyses, &refinement, &refine_settings));
     let pairs: Vec<(&std::path::Path, &PlacementAnalysis)> = loaded.iter().map(|(d, a)| (d.as_path(), a)).collect();
     let result = result_file_full(&pairs, &refinement, rough, Some(&args.rough), settings, &excluded);
     print_summary(&result, &Pose::from_isometry(rough));
