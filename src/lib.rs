@@ -7,6 +7,7 @@
 // `!(x > 0.0)` is the NaN-safe way to refuse a value; keep it.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
+pub mod advise;
 pub mod assign;
 pub mod error;
 pub mod evaluate;

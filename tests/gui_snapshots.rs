@@ -3,7 +3,7 @@
 //! (`UPDATE_SNAPSHOTS=1` rewrites the images in `tests/snapshots/`).
 #![cfg(feature = "snapshots")]
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use dual_lidar_calib::gui::{AppOptions, CalibApp, CentralTab, Command};
 use egui_kittest::Harness;
@@ -11,7 +11,8 @@ use egui_kittest::Harness;
 type App = Option<CalibApp>;
 
 fn sample() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("sample_scans/paper")
+    // Relative (tests run in the package root), so the path shown in the images does not depend on the checkout.
+    PathBuf::from("sample_scans/paper")
 }
 
 fn solved(size: [f32; 2], dark: bool) -> Harness<'static, App> {
@@ -21,6 +22,7 @@ fn solved(size: [f32; 2], dark: bool) -> Harness<'static, App> {
         solve: true,
         restore: false,
         config_dir: None,
+        show_frame_time: false,
     };
     let mut h = Harness::builder().with_size(size).wgpu().build_ui_state(
         move |ui, app: &mut App| {

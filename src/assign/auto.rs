@@ -9,6 +9,7 @@
 
 use nalgebra::{Isometry3, Point3, Unit, Vector3};
 
+use super::segment_window::window_for_segment;
 use super::window::{Assignment, BearingWindow};
 use crate::scan::ScanPoint;
 use crate::segment::Segment;
@@ -138,9 +139,7 @@ pub fn auto_assign(
     let window = |segments: &[Segment], points: &[ScanPoint], id: usize| -> Result<BearingWindow> {
         let s = seg(segments, id)
             .ok_or_else(|| Error::Assignment(format!("segment {id} vanished")))?;
-        let margin = 0.5 * bearing_step(points);
-        BearingWindow::new(s.bearing_min_rad - margin, s.bearing_max_rad + margin)
-            .map_err(Error::Assignment)
+        Ok(window_for_segment(&s, points))
     };
     let assignment = Assignment {
         h_a: window(positioning_segments, positioning_points, corner.a)?,
@@ -157,16 +156,6 @@ pub fn auto_assign(
         candidates: scored.len(),
         runner_up_score,
     })
-}
-
-/// Half of this is the margin of a window around a segment's bearings.
-fn bearing_step(points: &[ScanPoint]) -> f64 {
-    points
-        .windows(2)
-        .map(|w| w[1].bearing_rad - w[0].bearing_rad)
-        .filter(|d| *d > 0.0)
-        .fold(f64::INFINITY, f64::min)
-        .clamp(1e-6, 0.05)
 }
 
 fn find_corners(

@@ -22,7 +22,10 @@ pub struct RoleWindow {
 
 /// An assignment under edit: each role has a window or not.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
-#[serde(from = "BTreeMap<Role, RoleWindow>", into = "BTreeMap<Role, RoleWindow>")]
+#[serde(
+    from = "BTreeMap<Role, RoleWindow>",
+    into = "BTreeMap<Role, RoleWindow>"
+)]
 pub struct DraftAssignment {
     windows: [Option<RoleWindow>; 5],
 }
@@ -57,12 +60,18 @@ impl DraftAssignment {
     }
 
     /// The roles whose window (taken from `sensor`'s scan) holds most of the segment.
-    pub fn roles_of_segment(&self, sensor: SensorRole, segment: &Segment, points: &[ScanPoint]) -> Vec<Role> {
+    pub fn roles_of_segment(
+        &self,
+        sensor: SensorRole,
+        segment: &Segment,
+        points: &[ScanPoint],
+    ) -> Vec<Role> {
         Role::ALL
             .into_iter()
             .filter(|&role| {
-                self.get(role)
-                    .is_some_and(|rw| rw.sensor == sensor && segment_in_window(segment, points, &rw.window))
+                self.get(role).is_some_and(|rw| {
+                    rw.sensor == sensor && segment_in_window(segment, points, &rw.window)
+                })
             })
             .collect()
     }
@@ -143,12 +152,20 @@ pub enum AssignmentIssue {
     WrongLidar { role: Role, given: SensorRole },
     /// Two roles of one lidar hold the same segment.
     SharedSegment { roles: [Role; 2], segment: usize },
-    /// Two windows of one lidar share bearings.
-    Overlap { roles: [Role; 2] },
+    /// Two windows of one lidar share beams.
+    Overlap { roles: [Role; 2], beams: usize },
     /// Fewer points than the solver accepts.
-    TooFewPoints { role: Role, points: usize, min: usize },
+    TooFewPoints {
+        role: Role,
+        points: usize,
+        min: usize,
+    },
     /// The points are not on one straight face.
-    NotStraight { role: Role, rms_m: f64, limit_m: f64 },
+    NotStraight {
+        role: Role,
+        rms_m: f64,
+        limit_m: f64,
+    },
     /// The window covers parts of several segments.
     SeveralSegments { role: Role, segments: Vec<usize> },
     /// H_A and H_B are far from perpendicular.
@@ -184,13 +201,21 @@ impl std::fmt::Display for AssignmentIssue {
                 roles[1],
                 roles[0].sensor()
             ),
-            AssignmentIssue::Overlap { roles } => {
-                write!(f, "the windows of {} and {} overlap", roles[0], roles[1])
+            AssignmentIssue::Overlap { roles, beams } => {
+                write!(
+                    f,
+                    "the windows of {} and {} share {beams} beam(s)",
+                    roles[0], roles[1]
+                )
             }
             AssignmentIssue::TooFewPoints { role, points, min } => {
                 write!(f, "{role} has {points} points, at least {min} are needed")
             }
-            AssignmentIssue::NotStraight { role, rms_m, limit_m } => write!(
+            AssignmentIssue::NotStraight {
+                role,
+                rms_m,
+                limit_m,
+            } => write!(
                 f,
                 "{role} is not one straight face (line RMS {:.1} mm > {:.1} mm)",
                 rms_m * 1e3,
@@ -198,9 +223,16 @@ impl std::fmt::Display for AssignmentIssue {
             ),
             AssignmentIssue::SeveralSegments { role, segments } => {
                 let ids: Vec<String> = segments.iter().map(|s| format!("#{s}")).collect();
-                write!(f, "{role}'s window covers several segments ({})", ids.join(", "))
+                write!(
+                    f,
+                    "{role}'s window covers several segments ({})",
+                    ids.join(", ")
+                )
             }
-            AssignmentIssue::NotPerpendicular { angle_rad, limit_rad } => write!(
+            AssignmentIssue::NotPerpendicular {
+                angle_rad,
+                limit_rad,
+            } => write!(
                 f,
                 "H_A and H_B meet at {:.1}°, not within ±{:.1}° of 90°",
                 angle_rad.to_degrees(),
@@ -229,29 +261,40 @@ pub fn check_assignment(
     for role in Role::ALL {
         match draft.get(role) {
             None => issues.push(AssignmentIssue::Missing { role }),
-            Some(rw) if rw.sensor != role.sensor() => {
-                issues.push(AssignmentIssue::WrongLidar { role, given: rw.sensor })
-            }
+            Some(rw) if rw.sensor != role.sensor() => issues.push(AssignmentIssue::WrongLidar {
+                role,
+                given: rw.sensor,
+            }),
             Some(rw) => usable.push((role, rw.window)),
         }
     }
-    // Pairs of one lidar.
+    // Pairs of one lidar: windows that share beams (touching between beams is fine).
     for (i, (a, wa)) in usable.iter().enumerate() {
         for (b, wb) in usable.iter().skip(i + 1) {
             if a.sensor() != b.sensor() || !wa.overlaps(wb) {
                 continue;
             }
             let scan = data(a.sensor());
-            let shared = scan
-                .segments
+            let shared_beams = scan
+                .points
                 .iter()
-                .find(|s| segment_in_window(s, scan.points, wa) && segment_in_window(s, scan.points, wb));
+                .filter(|p| wa.contains(p.bearing_rad) && wb.contains(p.bearing_rad))
+                .count();
+            if shared_beams == 0 {
+                continue;
+            }
+            let shared = scan.segments.iter().find(|s| {
+                segment_in_window(s, scan.points, wa) && segment_in_window(s, scan.points, wb)
+            });
             issues.push(match shared {
                 Some(s) => AssignmentIssue::SharedSegment {
                     roles: [*a, *b],
                     segment: s.id,
                 },
-                None => AssignmentIssue::Overlap { roles: [*a, *b] },
+                None => AssignmentIssue::Overlap {
+                    roles: [*a, *b],
+                    beams: shared_beams,
+                },
             });
         }
     }
@@ -271,7 +314,11 @@ pub fn check_assignment(
         let touched: Vec<usize> = scan
             .segments
             .iter()
-            .filter(|s| s.points(scan.points).iter().any(|p| window.contains(p.bearing_rad)))
+            .filter(|s| {
+                s.points(scan.points)
+                    .iter()
+                    .any(|p| window.contains(p.bearing_rad))
+            })
             .map(|s| s.id)
             .collect();
         if touched.len() > 1 {
@@ -292,7 +339,12 @@ pub fn check_assignment(
         }
     }
     if let (Some(a), Some(b)) = (fits.get(&Role::HA), fits.get(&Role::HB)) {
-        let cos = a.line.direction.dot(&b.line.direction).abs().clamp(0.0, 1.0);
+        let cos = a
+            .line
+            .direction
+            .dot(&b.line.direction)
+            .abs()
+            .clamp(0.0, 1.0);
         let angle_rad = cos.acos();
         if (std::f64::consts::FRAC_PI_2 - angle_rad).abs() > limits.max_face_angle_error_rad {
             issues.push(AssignmentIssue::NotPerpendicular {

@@ -115,7 +115,10 @@ fn missing_and_wrong_lidar_roles_are_named() {
     d.set(Role::LC, None);
     d.set(Role::HA, Some(f.window(SensorRole::Acquisition, 2)));
     let issues = f.check(&d);
-    assert!(issues.contains(&AssignmentIssue::Missing { role: Role::LC }), "{issues:?}");
+    assert!(
+        issues.contains(&AssignmentIssue::Missing { role: Role::LC }),
+        "{issues:?}"
+    );
     assert!(issues.contains(&AssignmentIssue::WrongLidar {
         role: Role::HA,
         given: SensorRole::Acquisition
@@ -125,7 +128,10 @@ fn missing_and_wrong_lidar_roles_are_named() {
     let text: Vec<String> = issues.iter().map(|i| i.to_string()).collect();
     assert!(text.contains(&"L_C has no segment".to_string()), "{text:?}");
     assert!(
-        text.contains(&"H_A is a positioning role but was given a segment of the acquisition scan".to_string()),
+        text.contains(
+            &"H_A is a positioning role but was given a segment of the acquisition scan"
+                .to_string()
+        ),
         "{text:?}"
     );
 }
@@ -143,15 +149,38 @@ fn two_roles_on_one_segment_and_overlaps_are_flagged() {
         }),
         "{issues:?}"
     );
-    assert_eq!(issues[0].to_string(), "L_A and L_B are on the same acquisition segment #2");
+    assert_eq!(
+        issues[0].to_string(),
+        "L_A and L_B are on the same acquisition segment #2"
+    );
     // A window reaching a few beams into its neighbour: overlap, no shared segment.
     let mut d = f.good();
     let mut hb = f.window(SensorRole::Positioning, 0);
     hb.window.max_rad += 0.03;
     d.set(Role::HB, Some(hb));
     let issues = f.check(&d);
-    assert!(issues.contains(&AssignmentIssue::Overlap { roles: [Role::HA, Role::HB] }), "{issues:?}");
-    assert!(issues.iter().any(|i| matches!(i, AssignmentIssue::SeveralSegments { role: Role::HB, .. })));
+    assert!(
+        issues.contains(&AssignmentIssue::Overlap {
+            roles: [Role::HA, Role::HB],
+            beams: 3
+        }),
+        "{issues:?}"
+    );
+    assert!(issues
+        .iter()
+        .any(|i| matches!(i, AssignmentIssue::SeveralSegments { role: Role::HB, .. })));
+}
+
+#[test]
+fn windows_touching_between_beams_are_fine() {
+    let f = Fixture::new(std::f64::consts::FRAC_PI_4);
+    let mut d = f.good();
+    let ha = d.get(Role::HA).unwrap();
+    let mut hb = d.get(Role::HB).unwrap();
+    hb.window.max_rad = ha.window.min_rad;
+    d.set(Role::HB, Some(hb));
+    assert!(hb.window.overlaps(&ha.window), "the windows touch");
+    assert_eq!(f.check(&d), vec![]);
 }
 
 #[test]
@@ -171,14 +200,28 @@ fn too_few_points_and_bent_faces_are_flagged() {
         }]
     );
     assert!(!issues[0].is_blocking());
-    assert_eq!(issues[0].to_string(), "L_A has 3 points, at least 10 are needed");
+    assert_eq!(
+        issues[0].to_string(),
+        "L_A has 3 points, at least 10 are needed"
+    );
     // L_A over both walls of the acquisition corner (L_B cleared).
     let mut d = f.good();
     let both = BearingWindow::new(-0.39, 0.9).unwrap();
-    d.set(Role::LA, Some(RoleWindow { window: both, sensor: SensorRole::Acquisition }));
+    d.set(
+        Role::LA,
+        Some(RoleWindow {
+            window: both,
+            sensor: SensorRole::Acquisition,
+        }),
+    );
     d.set(Role::LB, None);
     let issues = f.check(&d);
-    assert!(issues.iter().any(|i| matches!(i, AssignmentIssue::NotStraight { role: Role::LA, .. })), "{issues:?}");
+    assert!(
+        issues
+            .iter()
+            .any(|i| matches!(i, AssignmentIssue::NotStraight { role: Role::LA, .. })),
+        "{issues:?}"
+    );
     assert!(issues.contains(&AssignmentIssue::SeveralSegments {
         role: Role::LA,
         segments: vec![1, 2]
@@ -194,7 +237,10 @@ fn far_from_perpendicular_walls_are_flagged() {
         panic!("{issues:?}");
     };
     assert!((angle_rad.to_degrees() - 60.0).abs() < 0.01, "{angle_rad}");
-    assert_eq!(issues[0].to_string(), "H_A and H_B meet at 60.0°, not within ±10.0° of 90°");
+    assert_eq!(
+        issues[0].to_string(),
+        "H_A and H_B meet at 60.0°, not within ±10.0° of 90°"
+    );
 }
 
 #[test]

@@ -1,5 +1,5 @@
 //! From segments to bearing windows and back: the window that selects a
-//! segment's points (the margin rule of `auto.rs`), whether a window holds a
+//! segment's points (the margin rule `auto.rs` uses too), whether a window holds a
 //! segment, and which segment lies nearest a point (for picking in a view).
 
 use nalgebra::Point2;
@@ -19,11 +19,12 @@ pub fn bearing_step(points: &[ScanPoint]) -> f64 {
         .clamp(1e-6, 0.05)
 }
 
-/// The bearing window around a segment's bearings, widened by half the
-/// bearing step on each side (as the automatic assignment makes them), so it
-/// selects exactly the segment's beams.
+/// The bearing window around a segment's bearings, widened by 0.45 of the
+/// bearing step on each side (the automatic assignment's rule), so it
+/// selects exactly the segment's beams and the windows of neighbouring
+/// segments never touch.
 pub fn window_for_segment(segment: &Segment, points: &[ScanPoint]) -> BearingWindow {
-    let margin = 0.5 * bearing_step(points);
+    let margin = 0.45 * bearing_step(points);
     let (lo, hi) = if segment.bearing_min_rad <= segment.bearing_max_rad {
         (segment.bearing_min_rad, segment.bearing_max_rad)
     } else {
@@ -40,7 +41,10 @@ pub fn segment_in_window(segment: &Segment, points: &[ScanPoint], window: &Beari
     let Some(own) = points.get(segment.first..=segment.last) else {
         return false;
     };
-    let inside = own.iter().filter(|p| window.contains(p.bearing_rad)).count();
+    let inside = own
+        .iter()
+        .filter(|p| window.contains(p.bearing_rad))
+        .count();
     2 * inside > own.len()
 }
 
@@ -141,7 +145,10 @@ mod tests {
         let first = &segments[0];
         let mid = pts[(first.first + first.last) / 2].xy;
         let query = Point2::new(mid.x - 0.03, mid.y);
-        assert_eq!(nearest_segment(&segments, &pts, &query, 0.1), Some(first.id));
+        assert_eq!(
+            nearest_segment(&segments, &pts, &query, 0.1),
+            Some(first.id)
+        );
         assert_eq!(nearest_segment(&segments, &pts, &query, 0.01), None);
         // Beyond the end of a segment the distance is to its end point.
         let end = pts[first.first].xy;
@@ -173,16 +180,39 @@ mod tests {
         let params = SegmentParams::default();
         let p = SensorView::new(&capture.positioning, &params);
         let a = SensorView::new(&capture.acquisition, &params);
-        let auto = auto_assign(&p.points, &p.segments, &a.points, &a.segments, &sim.rough, &AssignParams::default()).unwrap();
+        let auto = auto_assign(
+            &p.points,
+            &p.segments,
+            &a.points,
+            &a.segments,
+            &sim.rough,
+            &AssignParams::default(),
+        )
+        .unwrap();
         let [ha, hb] = auto.positioning_segments;
         let [la, lb, lc] = auto.acquisition_segments;
         let find = |segs: &[Segment], id: usize| *segs.iter().find(|s| s.id == id).unwrap();
         let cases = [
-            (Role::HA, window_for_segment(&find(&p.segments, ha), &p.points)),
-            (Role::HB, window_for_segment(&find(&p.segments, hb), &p.points)),
-            (Role::LA, window_for_segment(&find(&a.segments, la), &a.points)),
-            (Role::LB, window_for_segment(&find(&a.segments, lb), &a.points)),
-            (Role::LC, window_for_segment(&find(&a.segments, lc), &a.points)),
+            (
+                Role::HA,
+                window_for_segment(&find(&p.segments, ha), &p.points),
+            ),
+            (
+                Role::HB,
+                window_for_segment(&find(&p.segments, hb), &p.points),
+            ),
+            (
+                Role::LA,
+                window_for_segment(&find(&a.segments, la), &a.points),
+            ),
+            (
+                Role::LB,
+                window_for_segment(&find(&a.segments, lb), &a.points),
+            ),
+            (
+                Role::LC,
+                window_for_segment(&find(&a.segments, lc), &a.points),
+            ),
         ];
         for (role, w) in cases {
             assert_eq!(auto.assignment.window(role), w, "{role}");

@@ -32,5 +32,6 @@ pub fn run(args: GuiArgs) -> anyhow::Result<()> {
         solve: args.solve,
         restore: !args.no_restore,
         config_dir,
+        show_frame_time: true,
     })
 }

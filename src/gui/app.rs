@@ -8,7 +8,8 @@ use super::config::ConfigStore;
 use super::state::AppState;
 use super::worker::Worker;
 use super::{
-    assignment_panel, captures_panel, export, judge_panel, result_panel, rough_panel, scan_view, segment_panel,
+    assignment_panel, captures_panel, export, judge_panel, result_panel, rough_panel, scan_view,
+    segment_panel,
 };
 use crate::assign::Role;
 use crate::io::session::CaptureSource;
@@ -26,6 +27,8 @@ pub struct AppOptions {
     pub restore: bool,
     /// Where the GUI's own settings live; `None` reads and writes none.
     pub config_dir: Option<PathBuf>,
+    /// Show the frame time in the status bar (off for image snapshots).
+    pub show_frame_time: bool,
 }
 
 /// Which big view the centre shows.
@@ -63,6 +66,10 @@ pub struct UiState {
     pub quit_confirmed: bool,
     /// A window edge being dragged in a scan view: role, which edge (0 min, 1 max).
     pub dragging: Option<(Role, usize)>,
+    /// Scan views start zoomed on the assigned faces (else the whole scan).
+    pub zoom_target: bool,
+    /// Reset the scan views' bounds on the next frame.
+    pub reset_scan_views: bool,
     /// CPU time of the last frames' `frame_ui` (ms, smoothed).
     pub frame_ms: f32,
 }
@@ -84,6 +91,8 @@ impl Default for UiState {
             quit_dialog: false,
             quit_confirmed: false,
             dragging: None,
+            zoom_target: true,
+            reset_scan_views: false,
             frame_ms: 0.0,
         }
     }
@@ -99,6 +108,7 @@ pub struct CalibApp {
     pub(super) ctx: egui::Context,
     /// Solve captures as they become ready (`--solve`).
     pub(super) solve_on_load: bool,
+    show_frame_time: bool,
 }
 
 impl CalibApp {
@@ -112,6 +122,7 @@ impl CalibApp {
             config,
             ctx: ctx.clone(),
             solve_on_load: options.solve,
+            show_frame_time: options.show_frame_time,
         };
         if let Some(dark) = app.config.as_ref().and_then(|c| c.config.dark) {
             app.state.dark = dark;
@@ -165,7 +176,11 @@ impl CalibApp {
 
     /// Where a segment of the shown capture was drawn (screen points), for a
     /// click on it.
-    pub fn segment_screen_pos(&self, sensor: crate::scan::SensorRole, id: usize) -> Option<egui::Pos2> {
+    pub fn segment_screen_pos(
+        &self,
+        sensor: crate::scan::SensorRole,
+        id: usize,
+    ) -> Option<egui::Pos2> {
         scan_view::segment_screen_pos(&self.ctx, self.state.shown()?, sensor, id)
     }
 
@@ -197,10 +212,15 @@ impl CalibApp {
         self.apply_commands();
         self.close_request(ui.ctx());
         if self.worker.busy() > 0 {
-            ui.ctx().request_repaint_after(std::time::Duration::from_millis(50));
+            ui.ctx()
+                .request_repaint_after(std::time::Duration::from_millis(50));
         }
         let ms = start.elapsed().as_secs_f32() * 1e3;
-        self.ui.frame_ms = if self.ui.frame_ms == 0.0 { ms } else { 0.9 * self.ui.frame_ms + 0.1 * ms };
+        self.ui.frame_ms = if self.ui.frame_ms == 0.0 {
+            ms
+        } else {
+            0.9 * self.ui.frame_ms + 0.1 * ms
+        };
     }
 
     /// Shows the scans or the before/after views.
@@ -214,15 +234,21 @@ impl CalibApp {
     }
 
     fn panels_ui(&mut self, ui: &mut egui::Ui, commands: &mut Vec<Command>) {
-        let recent = self.config.as_ref().map(|c| c.config.recent_captures.clone()).unwrap_or_default();
+        let recent = self
+            .config
+            .as_ref()
+            .map(|c| c.config.recent_captures.clone())
+            .unwrap_or_default();
         let busy = self.worker.busy();
+        let frame_ms = self.show_frame_time.then_some(self.ui.frame_ms);
         let (state, ui_state) = (&self.state, &mut self.ui);
         egui::Panel::top("menu").show(ui, |ui| export::menu_bar_ui(ui, state, ui_state, commands));
-        egui::Panel::bottom("status").show(ui, |ui| export::status_bar_ui(ui, state, busy, ui_state.frame_ms));
+        egui::Panel::bottom("status")
+            .show(ui, |ui| export::status_bar_ui(ui, state, busy, frame_ms));
         egui::Panel::left("captures")
             .resizable(true)
-            .default_size(270.0)
-            .min_size(220.0)
+            .default_size(260.0)
+            .size_range(220.0..=360.0)
             .show(ui, |ui| {
                 egui::ScrollArea::vertical().id_salt("left").show(ui, |ui| {
                     captures_panel::captures_ui(ui, state, ui_state, &recent, commands);
@@ -234,16 +260,18 @@ impl CalibApp {
             });
         egui::Panel::right("results")
             .resizable(true)
-            .default_size(360.0)
-            .min_size(300.0)
+            .default_size(350.0)
+            .size_range(300.0..=420.0)
             .show(ui, |ui| {
-                egui::ScrollArea::vertical().id_salt("right").show(ui, |ui| {
-                    assignment_panel::assignment_ui(ui, state, commands);
-                    ui.separator();
-                    result_panel::result_ui(ui, state, ui_state, commands);
-                    ui.separator();
-                    export::export_ui(ui, state, ui_state, commands);
-                });
+                egui::ScrollArea::vertical()
+                    .id_salt("right")
+                    .show(ui, |ui| {
+                        assignment_panel::assignment_ui(ui, state, commands);
+                        ui.separator();
+                        result_panel::result_ui(ui, state, ui_state, commands);
+                        ui.separator();
+                        export::export_ui(ui, state, ui_state, commands);
+                    });
             });
         egui::CentralPanel::default().show(ui, |ui| {
             ui.horizontal(|ui| {
@@ -268,7 +296,13 @@ impl CalibApp {
         if ctx.text_edit_focused() {
             return;
         }
-        let keys = [egui::Key::Num1, egui::Key::Num2, egui::Key::Num3, egui::Key::Num4, egui::Key::Num5];
+        let keys = [
+            egui::Key::Num1,
+            egui::Key::Num2,
+            egui::Key::Num3,
+            egui::Key::Num4,
+            egui::Key::Num5,
+        ];
         ctx.input(|i| {
             for (key, role) in keys.iter().zip(Role::ALL) {
                 if i.key_pressed(*key) {
@@ -281,7 +315,9 @@ impl CalibApp {
             if i.key_pressed(egui::Key::Escape) {
                 commands.push(Command::SelectSegment(None));
             }
-            if i.key_pressed(egui::Key::F5) || (i.modifiers.command && i.key_pressed(egui::Key::Enter)) {
+            if i.key_pressed(egui::Key::F5)
+                || (i.modifiers.command && i.key_pressed(egui::Key::Enter))
+            {
                 commands.push(Command::Solve);
             }
         });
@@ -290,14 +326,25 @@ impl CalibApp {
     /// Dropped directories open as captures; dropped scan files open their
     /// directory; other files are read as a session or a rough pose.
     fn dropped_files(&self, ctx: &egui::Context, commands: &mut Vec<Command>) {
-        let dropped: Vec<PathBuf> = ctx.input(|i| i.raw.dropped_files.iter().map(|f| f.path().to_path_buf()).collect());
+        let dropped: Vec<PathBuf> = ctx.input(|i| {
+            i.raw
+                .dropped_files
+                .iter()
+                .map(|f| f.path().to_path_buf())
+                .collect()
+        });
         for path in dropped {
-            let stem = path.file_stem().map(|s| s.to_string_lossy().to_lowercase()).unwrap_or_default();
+            let stem = path
+                .file_stem()
+                .map(|s| s.to_string_lossy().to_lowercase())
+                .unwrap_or_default();
             if path.is_dir() {
                 commands.push(Command::LoadCapture(CaptureSource::Dir { dir: path }));
             } else if stem == "positioning" || stem == "acquisition" {
                 if let Some(dir) = path.parent() {
-                    commands.push(Command::LoadCapture(CaptureSource::Dir { dir: dir.to_path_buf() }));
+                    commands.push(Command::LoadCapture(CaptureSource::Dir {
+                        dir: dir.to_path_buf(),
+                    }));
                 }
             } else if stem.contains("session") {
                 commands.push(Command::LoadSession(path));
@@ -309,7 +356,10 @@ impl CalibApp {
 
     /// Refuses to close while a result is unsaved, until the operator decides.
     fn close_request(&mut self, ctx: &egui::Context) {
-        if ctx.input(|i| i.viewport().close_requested()) && self.state.unsaved_result && !self.ui.quit_confirmed {
+        if ctx.input(|i| i.viewport().close_requested())
+            && self.state.unsaved_result
+            && !self.ui.quit_confirmed
+        {
             ctx.send_viewport_cmd(egui::ViewportCommand::CancelClose);
             self.ui.quit_dialog = true;
         }

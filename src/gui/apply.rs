@@ -3,16 +3,14 @@
 use std::sync::Arc;
 
 use super::app::CalibApp;
-use super::command::{CaptureId, Command, DialogPurpose};
-use super::export::{clipboard_matrix, clipboard_pose, final_pose, solved_outcomes};
+use super::command::{CaptureId, Command};
+use super::export::{clipboard_matrix, clipboard_pose, final_pose};
 use super::state::{AssignmentOrigin, CaptureEntry};
 use super::worker::{self, Reply};
 use crate::assign::{window_for_segment, RoleWindow};
-use crate::io::capture_dir::ASSIGNMENT_FILE;
-use crate::io::result_file::{result_file, write_result};
+use crate::io::read_rough_pose;
 use crate::io::session::{read_session, write_session, CaptureSource};
-use crate::io::{read_rough_pose, write_assignment};
-use crate::pipeline::{combine, AssignmentSource};
+use crate::pipeline::AssignmentSource;
 
 impl CalibApp {
     pub(super) fn apply(&mut self, command: Command) {
@@ -63,28 +61,37 @@ impl CalibApp {
             Command::AssignRole(role) => {
                 let Some(c) = self.state.shown() else { return };
                 let Some((sensor, id)) = c.selected_segment else {
-                    self.state.error(format!("select a segment first, then give it the role {role}"));
+                    self.state.error(format!(
+                        "select a segment first, then give it the role {role}"
+                    ));
                     return;
                 };
                 let Some(views) = c.views.clone() else { return };
                 let view = views.get(sensor);
-                let Some(segment) = view.segments.iter().find(|s| s.id == id) else { return };
+                let Some(segment) = view.segments.iter().find(|s| s.id == id) else {
+                    return;
+                };
                 let window = window_for_segment(segment, &view.points);
                 self.edit_draft(|d| d.set(role, Some(RoleWindow { window, sensor })));
             }
             Command::ClearRole(role) => self.edit_draft(|d| d.set(role, None)),
             Command::ClearSelectedRoles => {
                 let Some(c) = self.state.shown() else { return };
-                let (Some((sensor, id)), Some(views)) = (c.selected_segment, c.views.clone()) else {
+                let (Some((sensor, id)), Some(views)) = (c.selected_segment, c.views.clone())
+                else {
                     return;
                 };
                 let view = views.get(sensor);
-                let Some(segment) = view.segments.iter().find(|s| s.id == id) else { return };
+                let Some(segment) = view.segments.iter().find(|s| s.id == id) else {
+                    return;
+                };
                 let roles = c.draft.roles_of_segment(sensor, segment, &view.points);
                 self.edit_draft(|d| roles.iter().for_each(|r| d.set(*r, None)));
             }
             Command::SetWindow(role, rw) => {
-                if let Err(e) = crate::assign::BearingWindow::new(rw.window.min_rad, rw.window.max_rad) {
+                if let Err(e) =
+                    crate::assign::BearingWindow::new(rw.window.min_rad, rw.window.max_rad)
+                {
                     self.state.error(format!("{role}: {e}"));
                     return;
                 }
@@ -122,8 +129,13 @@ impl CalibApp {
             }
             Command::SetZ(z) => {
                 self.state.settings.z = z;
-                let solved: Vec<CaptureId> =
-                    self.state.captures.iter().filter(|c| c.solved.is_some()).map(|c| c.id).collect();
+                let solved: Vec<CaptureId> = self
+                    .state
+                    .captures
+                    .iter()
+                    .filter(|c| c.solved.is_some())
+                    .map(|c| c.id)
+                    .collect();
                 for id in solved {
                     self.solve(id);
                 }
@@ -132,9 +144,17 @@ impl CalibApp {
             Command::CopyMatrix | Command::CopyPose => match final_pose(&self.state) {
                 Some(pose) => {
                     let matrix = matches!(command, Command::CopyMatrix);
-                    let text = if matrix { clipboard_matrix(&pose) } else { clipboard_pose(&pose) };
+                    let text = if matrix {
+                        clipboard_matrix(&pose)
+                    } else {
+                        clipboard_pose(&pose)
+                    };
                     self.ctx.copy_text(text);
-                    self.state.info(if matrix { "4×4 matrix copied" } else { "xyz / rpy copied" });
+                    self.state.info(if matrix {
+                        "4×4 matrix copied"
+                    } else {
+                        "xyz / rpy copied"
+                    });
                 }
                 None => self.state.error("nothing solved yet: nothing to copy"),
             },
@@ -180,7 +200,8 @@ impl CalibApp {
         if let Some(existing) = self.state.captures.iter().find(|c| c.source == source) {
             let id = existing.id;
             self.state.selected = Some(id);
-            self.state.info(format!("{} is already open", source.describe()));
+            self.state
+                .info(format!("{} is already open", source.describe()));
             return;
         }
         let id = self.state.next_id;
@@ -197,7 +218,8 @@ impl CalibApp {
             c.add_recent(dir);
         }
         self.save_config();
-        self.worker.run(move |progress| worker::load(id, &source, progress));
+        self.worker
+            .run(move |progress| worker::load(id, &source, progress));
     }
 
     fn edit_draft(&mut self, edit: impl FnOnce(&mut crate::assign::DraftAssignment)) {
@@ -232,8 +254,12 @@ impl CalibApp {
         let params = self.state.settings.segment;
         let rough = self.state.rough;
         let assign = self.state.assign;
-        let Some(c) = self.state.capture_mut(id) else { return };
-        let Some(loaded) = c.loaded.clone() else { return };
+        let Some(c) = self.state.capture_mut(id) else {
+            return;
+        };
+        let Some(loaded) = c.loaded.clone() else {
+            return;
+        };
         if c.analysing {
             c.analysis_dirty = true;
             return;
@@ -243,7 +269,13 @@ impl CalibApp {
         let generation = c.analysis_generation;
         let previous = c.views.clone();
         self.worker.run(move |_| {
-            let (views, auto) = worker::analyse(&loaded.capture, previous.as_deref(), &params, rough.as_ref(), &assign);
+            let (views, auto) = worker::analyse(
+                &loaded.capture,
+                previous.as_deref(),
+                &params,
+                rough.as_ref(),
+                &assign,
+            );
             Reply::Analysed {
                 id,
                 generation,
@@ -259,11 +291,14 @@ impl CalibApp {
             self.state.error("give a rough pose before solving");
             return;
         };
-        let Some(c) = self.state.capture(id) else { return };
+        let Some(c) = self.state.capture(id) else {
+            return;
+        };
         let settings = self.state.pipeline_settings(c.forced_root);
         let (Some(loaded), Some(assignment)) = (c.loaded.clone(), c.draft.complete()) else {
             let name = c.name.clone();
-            self.state.error(format!("{name}: assign all five roles before solving"));
+            self.state
+                .error(format!("{name}: assign all five roles before solving"));
             return;
         };
         if let Some(issue) = c.issues.iter().find(|i| i.is_blocking()) {
@@ -273,102 +308,26 @@ impl CalibApp {
         }
         let auto = c.origin == AssignmentOrigin::Auto;
         let auto_result = c.auto.clone().and_then(|a| a.ok());
-        let Some(c) = self.state.capture_mut(id) else { return };
+        let Some(c) = self.state.capture_mut(id) else {
+            return;
+        };
         c.solving = true;
         c.solve_generation += 1;
         let generation = c.solve_generation;
         self.worker.run(move |_| {
-            let result = worker::solve(&loaded.capture, &assignment, &rough, &settings).map(|mut s| {
-                if auto {
-                    s.analysis.assignment_source = AssignmentSource::Auto;
-                    s.analysis.auto = auto_result;
-                }
-                Arc::new(s)
-            });
-            Reply::Solved { id, generation, result }
-        });
-    }
-
-    fn save_assignment(&mut self) {
-        let Some(c) = self.state.shown() else { return };
-        let (Some(loaded), Some(assignment)) = (c.loaded.clone(), c.draft.complete()) else {
-            self.state.error("assign all five roles before saving the assignment");
-            return;
-        };
-        if let Some(issue) = c.issues.iter().find(|i| i.is_blocking()) {
-            let text = format!("not saved: {issue}");
-            self.state.error(text);
-            return;
-        }
-        let path = loaded.dir.join(ASSIGNMENT_FILE);
-        self.worker.run(move |_| Reply::Wrote {
-            what: "assignment",
-            result: write_assignment(&path, &assignment).map_err(|e| e.to_string()),
-            path,
-        });
-    }
-
-    fn export(&mut self, path: std::path::PathBuf) {
-        let Some(rough) = self.state.rough else {
-            self.state.error("nothing to export: no rough pose");
-            return;
-        };
-        let outcomes = solved_outcomes(&self.state);
-        if outcomes.is_empty() {
-            self.state.error("nothing to export: solve a capture first");
-            return;
-        }
-        let settings = self.state.pipeline_settings(None);
-        let rough_file = self.state.rough_file.clone();
-        self.ui.export_path = path.display().to_string();
-        self.worker.run(move |_| {
-            let result = combine(outcomes).and_then(|calibration| {
-                let file = result_file(&calibration, &rough, rough_file.as_deref(), &settings);
-                write_result(&path, &file)
-            });
-            Reply::Wrote {
-                what: "result",
-                result: result.map_err(|e| e.to_string()),
-                path,
+            let result =
+                worker::solve(&loaded.capture, &assignment, &rough, &settings).map(|mut s| {
+                    if auto {
+                        s.analysis.assignment_source = AssignmentSource::Auto;
+                        s.analysis.auto = auto_result;
+                    }
+                    Arc::new(s)
+                });
+            Reply::Solved {
+                id,
+                generation,
+                result,
             }
         });
-    }
-
-    /// Fills the typed path field a dialog answered for, and acts on it.
-    pub(super) fn dialog_answered(&mut self, purpose: DialogPurpose, path: std::path::PathBuf) {
-        let text = path.display().to_string();
-        let command = match purpose {
-            DialogPurpose::CaptureDir => {
-                self.ui.capture_path = text;
-                Some(Command::LoadCapture(CaptureSource::Dir { dir: path }))
-            }
-            DialogPurpose::PositioningFile => {
-                self.ui.positioning_path = text;
-                None
-            }
-            DialogPurpose::AcquisitionFile => {
-                self.ui.acquisition_path = text;
-                None
-            }
-            DialogPurpose::RoughFile => {
-                self.ui.rough_path = text;
-                Some(Command::LoadRoughFile(path))
-            }
-            DialogPurpose::OpenSession => {
-                self.ui.session_path = text;
-                Some(Command::LoadSession(path))
-            }
-            DialogPurpose::SaveSession => {
-                self.ui.session_path = text;
-                Some(Command::SaveSession(path))
-            }
-            DialogPurpose::ExportResult => {
-                self.ui.export_path = text;
-                Some(Command::ExportResult(path))
-            }
-        };
-        if let Some(command) = command {
-            self.push(command);
-        }
     }
 }

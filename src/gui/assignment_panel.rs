@@ -6,7 +6,7 @@ use egui::{DragValue, RichText};
 use super::command::Command;
 use super::plot::role_color;
 use super::state::{AppState, AssignmentOrigin, CaptureEntry};
-use crate::assign::{Role, RoleWindow};
+use crate::assign::Role;
 use crate::scan::SensorRole;
 
 pub fn role_description(role: Role) -> &'static str {
@@ -21,17 +21,21 @@ pub fn role_description(role: Role) -> &'static str {
 
 /// The role legend: colour swatch, name, meaning.
 pub fn legend_ui(ui: &mut egui::Ui) {
-    egui::Grid::new("role_legend").num_columns(2).spacing([6.0, 2.0]).show(ui, |ui| {
-        for (k, role) in Role::ALL.into_iter().enumerate() {
-            ui.horizontal(|ui| {
-                let (rect, _) = ui.allocate_exact_size(egui::vec2(12.0, 12.0), egui::Sense::hover());
-                ui.painter().rect_filled(rect, 2.0, role_color(role));
-                ui.label(RichText::new(role.name()).color(role_color(role)).strong());
-            });
-            ui.label(format!("{}  (key {})", role_description(role), k + 1));
-            ui.end_row();
-        }
-    });
+    egui::Grid::new("role_legend")
+        .num_columns(2)
+        .spacing([6.0, 2.0])
+        .show(ui, |ui| {
+            for (k, role) in Role::ALL.into_iter().enumerate() {
+                ui.horizontal(|ui| {
+                    let (rect, _) =
+                        ui.allocate_exact_size(egui::vec2(12.0, 12.0), egui::Sense::hover());
+                    ui.painter().rect_filled(rect, 2.0, role_color(role));
+                    ui.label(RichText::new(role.name()).color(role_color(role)).strong());
+                });
+                ui.label(format!("{}  (key {})", role_description(role), k + 1));
+                ui.end_row();
+            }
+        });
 }
 
 pub fn assignment_ui(ui: &mut egui::Ui, state: &AppState, commands: &mut Vec<Command>) {
@@ -48,7 +52,10 @@ pub fn assignment_ui(ui: &mut egui::Ui, state: &AppState, commands: &mut Vec<Com
     };
     ui.label(format!("{}: {origin}", c.name));
     if let Some(Err(e)) = &c.auto {
-        ui.label(RichText::new(format!("no automatic suggestion: {e}")).color(ui.visuals().warn_fg_color));
+        ui.label(
+            RichText::new(format!("no automatic suggestion: {e}"))
+                .color(ui.visuals().warn_fg_color),
+        );
     }
     egui::CollapsingHeader::new("Role colours")
         .id_salt("legend")
@@ -60,13 +67,18 @@ pub fn assignment_ui(ui: &mut egui::Ui, state: &AppState, commands: &mut Vec<Com
     ui.horizontal(|ui| {
         let auto_ok = matches!(c.auto, Some(Ok(_)));
         if ui
-            .add_enabled(auto_ok && c.origin != AssignmentOrigin::Auto, egui::Button::new("Use automatic suggestion"))
+            .add_enabled(
+                auto_ok && c.origin != AssignmentOrigin::Auto,
+                egui::Button::new("Use automatic suggestion"),
+            )
             .clicked()
         {
             commands.push(Command::UseAutoAssignment);
         }
         let r = ui.add_enabled(c.can_solve(), egui::Button::new("Save assignment.json"));
-        if r.on_hover_text("write this assignment as the capture's assignment.json").clicked() {
+        if r.on_hover_text("write this assignment as the capture's assignment.json")
+            .clicked()
+        {
             commands.push(Command::SaveAssignment);
         }
     });
@@ -79,14 +91,34 @@ fn selected_ui(ui: &mut egui::Ui, c: &CaptureEntry, commands: &mut Vec<Command>)
     let selected = c.selected_segment.and_then(|(sensor, id)| {
         let view = c.views.as_ref()?.get(sensor).clone();
         let s = view.segments.iter().find(|s| s.id == id).copied()?;
-        Some((sensor, s, c.draft.roles_of_segment(sensor, &s, &view.points)))
+        Some((
+            sensor,
+            s,
+            c.draft.roles_of_segment(sensor, &s, &view.points),
+        ))
     });
     match &selected {
         Some((sensor, s, roles)) => {
-            let lidar = if *sensor == SensorRole::Positioning { "P" } else { "A" };
+            let lidar = if *sensor == SensorRole::Positioning {
+                "P"
+            } else {
+                "A"
+            };
             let roles: Vec<&str> = roles.iter().map(|r| r.name()).collect();
-            let roles = if roles.is_empty() { "no role".to_string() } else { roles.join(", ") };
-            ui.label(RichText::new(format!("Selected: {lidar} #{} · {} pts · {:.2} m · {roles}", s.id, s.n_points(), s.length_m)).strong());
+            let roles = if roles.is_empty() {
+                "no role".to_string()
+            } else {
+                roles.join(", ")
+            };
+            ui.label(
+                RichText::new(format!(
+                    "Selected: {lidar} #{} · {} pts · {:.2} m · {roles}",
+                    s.id,
+                    s.n_points(),
+                    s.length_m
+                ))
+                .strong(),
+            );
         }
         None => {
             ui.weak("Click a segment in a scan view to select it.");
@@ -95,60 +127,84 @@ fn selected_ui(ui: &mut egui::Ui, c: &CaptureEntry, commands: &mut Vec<Command>)
     ui.horizontal_wrapped(|ui| {
         for role in Role::ALL {
             let b = egui::Button::new(RichText::new(format!("Set {role}")).color(role_color(role)));
-            if ui.add_enabled(selected.is_some(), b).on_hover_text(role_description(role)).clicked() {
+            if ui
+                .add_enabled(selected.is_some(), b)
+                .on_hover_text(role_description(role))
+                .clicked()
+            {
                 commands.push(Command::AssignRole(role));
             }
         }
-        if ui.add_enabled(selected.is_some(), egui::Button::new("Clear role")).clicked() {
+        if ui
+            .add_enabled(selected.is_some(), egui::Button::new("Clear role"))
+            .clicked()
+        {
             commands.push(Command::ClearSelectedRoles);
         }
     });
 }
 
 fn windows_ui(ui: &mut egui::Ui, c: &CaptureEntry, commands: &mut Vec<Command>) {
-    egui::Grid::new("windows_grid").num_columns(5).striped(true).spacing([8.0, 3.0]).show(ui, |ui| {
-        ui.strong("role");
-        ui.strong("from (°)");
-        ui.strong("to (°)");
-        ui.strong("points");
-        ui.label("");
-        ui.end_row();
-        for role in Role::ALL {
-            ui.label(RichText::new(role.name()).color(role_color(role)).strong());
-            match c.draft.get(role) {
-                Some(rw) => {
-                    let mut deg = [rw.window.min_rad.to_degrees(), rw.window.max_rad.to_degrees()];
-                    let mut changed = false;
-                    for d in &mut deg {
-                        changed |= ui.add(DragValue::new(d).speed(0.05).fixed_decimals(2).suffix("°")).changed();
-                    }
-                    let points = c
-                        .views
-                        .as_ref()
-                        .map(|v| rw.window.select(&v.get(rw.sensor).points).len())
-                        .unwrap_or(0);
-                    let lidar = if rw.sensor == role.sensor() { "" } else { " (wrong lidar)" };
-                    ui.label(format!("{points}{lidar}"));
-                    if ui.small_button("clear").on_hover_text(format!("clear {role}")).clicked() {
-                        commands.push(Command::ClearRole(role));
-                    }
-                    if changed {
-                        let mut new = rw;
-                        new.window.min_rad = deg[0].to_radians();
-                        new.window.max_rad = deg[1].to_radians();
-                        commands.push(Command::SetWindow(role, RoleWindow { ..new }));
-                    }
-                }
-                None => {
-                    ui.weak("–");
-                    ui.weak("–");
-                    ui.weak("0");
-                    ui.label("");
-                }
-            }
+    egui::Grid::new("windows_grid")
+        .num_columns(5)
+        .striped(true)
+        .spacing([8.0, 3.0])
+        .show(ui, |ui| {
+            ui.strong("role");
+            ui.strong("from (°)");
+            ui.strong("to (°)");
+            ui.strong("points");
+            ui.label("");
             ui.end_row();
-        }
-    });
+            for role in Role::ALL {
+                ui.label(RichText::new(role.name()).color(role_color(role)).strong());
+                match c.draft.get(role) {
+                    Some(rw) => {
+                        let mut deg = [
+                            rw.window.min_rad.to_degrees(),
+                            rw.window.max_rad.to_degrees(),
+                        ];
+                        let mut changed = false;
+                        for d in &mut deg {
+                            changed |= ui
+                                .add(DragValue::new(d).speed(0.05).fixed_decimals(2).suffix("°"))
+                                .changed();
+                        }
+                        let points = c
+                            .views
+                            .as_ref()
+                            .map(|v| rw.window.select(&v.get(rw.sensor).points).len())
+                            .unwrap_or(0);
+                        let lidar = if rw.sensor == role.sensor() {
+                            ""
+                        } else {
+                            " (wrong lidar)"
+                        };
+                        ui.label(format!("{points}{lidar}"));
+                        if ui
+                            .small_button("clear")
+                            .on_hover_text(format!("clear {role}"))
+                            .clicked()
+                        {
+                            commands.push(Command::ClearRole(role));
+                        }
+                        if changed {
+                            let mut new = rw;
+                            new.window.min_rad = deg[0].to_radians();
+                            new.window.max_rad = deg[1].to_radians();
+                            commands.push(Command::SetWindow(role, new));
+                        }
+                    }
+                    None => {
+                        ui.weak("–");
+                        ui.weak("–");
+                        ui.weak("0");
+                        ui.label("");
+                    }
+                }
+                ui.end_row();
+            }
+        });
 }
 
 fn issues_ui(ui: &mut egui::Ui, c: &CaptureEntry) {
@@ -156,7 +212,10 @@ fn issues_ui(ui: &mut egui::Ui, c: &CaptureEntry) {
         return;
     }
     if c.issues.is_empty() {
-        ui.label(RichText::new("OK: assignment looks plausible").color(egui::Color32::from_rgb(60, 170, 80)));
+        ui.label(
+            RichText::new("OK: assignment looks plausible")
+                .color(egui::Color32::from_rgb(60, 170, 80)),
+        );
         return;
     }
     for issue in &c.issues {

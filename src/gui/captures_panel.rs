@@ -21,10 +21,19 @@ fn status_color(status: CaptureStatus, ui: &egui::Ui) -> Color32 {
 }
 
 /// A typed path field with its label (for screen readers and tests).
-pub fn path_field_ui(ui: &mut egui::Ui, label: &str, text: &mut String, hint: &str) -> egui::Response {
+pub fn path_field_ui(
+    ui: &mut egui::Ui,
+    label: &str,
+    text: &mut String,
+    hint: &str,
+) -> egui::Response {
     let l = ui.label(label);
-    ui.add(egui::TextEdit::singleline(text).hint_text(hint).desired_width(f32::INFINITY))
-        .labelled_by(l.id)
+    ui.add(
+        egui::TextEdit::singleline(text)
+            .hint_text(hint)
+            .desired_width(f32::INFINITY),
+    )
+    .labelled_by(l.id)
 }
 
 pub fn captures_ui(
@@ -35,43 +44,87 @@ pub fn captures_ui(
     commands: &mut Vec<Command>,
 ) {
     ui.heading("Captures");
-    let r = path_field_ui(ui, "Capture directory", &mut ui_state.capture_path, "path/to/placement_1");
+    let r = path_field_ui(
+        ui,
+        "Capture directory",
+        &mut ui_state.capture_path,
+        "path/to/placement_1",
+    );
     let enter = r.lost_focus() && ui.input(|i| i.key_pressed(egui::Key::Enter));
     ui.horizontal(|ui| {
         let path = ui_state.capture_path.trim();
-        if (ui.add_enabled(!path.is_empty(), egui::Button::new("Open capture")).clicked() || enter) && !path.is_empty() {
-            commands.push(Command::LoadCapture(CaptureSource::Dir { dir: PathBuf::from(path) }));
+        if (ui
+            .add_enabled(!path.is_empty(), egui::Button::new("Open capture"))
+            .clicked()
+            || enter)
+            && !path.is_empty()
+        {
+            commands.push(Command::LoadCapture(CaptureSource::Dir {
+                dir: PathBuf::from(path),
+            }));
         }
         if ui.button("Browse…").clicked() {
             commands.push(Command::Dialog(DialogPurpose::CaptureDir));
         }
     });
-    egui::CollapsingHeader::new("Two scan files").id_salt("scan_pair").show(ui, |ui| {
-        path_field_ui(ui, "Positioning scan", &mut ui_state.positioning_path, "positioning.json or .csv");
-        if ui.small_button("Browse… (P)").clicked() {
-            commands.push(Command::Dialog(DialogPurpose::PositioningFile));
-        }
-        path_field_ui(ui, "Acquisition scan", &mut ui_state.acquisition_path, "acquisition.json or .csv");
-        if ui.small_button("Browse… (A)").clicked() {
-            commands.push(Command::Dialog(DialogPurpose::AcquisitionFile));
-        }
-        let (p, a) = (ui_state.positioning_path.trim(), ui_state.acquisition_path.trim());
-        if ui.add_enabled(!p.is_empty() && !a.is_empty(), egui::Button::new("Open scan pair")).clicked() {
-            commands.push(Command::LoadCapture(CaptureSource::Files {
-                positioning: PathBuf::from(p),
-                acquisition: PathBuf::from(a),
-            }));
-        }
-    });
-    if !recent.is_empty() {
-        egui::CollapsingHeader::new("Recent captures").id_salt("recent").show(ui, |ui| {
-            for path in recent {
-                let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-                if ui.link(name).on_hover_text(path.display().to_string()).clicked() {
-                    commands.push(Command::LoadCapture(CaptureSource::Dir { dir: path.clone() }));
-                }
+    egui::CollapsingHeader::new("Two scan files")
+        .id_salt("scan_pair")
+        .show(ui, |ui| {
+            path_field_ui(
+                ui,
+                "Positioning scan",
+                &mut ui_state.positioning_path,
+                "positioning.json or .csv",
+            );
+            if ui.small_button("Browse… (P)").clicked() {
+                commands.push(Command::Dialog(DialogPurpose::PositioningFile));
+            }
+            path_field_ui(
+                ui,
+                "Acquisition scan",
+                &mut ui_state.acquisition_path,
+                "acquisition.json or .csv",
+            );
+            if ui.small_button("Browse… (A)").clicked() {
+                commands.push(Command::Dialog(DialogPurpose::AcquisitionFile));
+            }
+            let (p, a) = (
+                ui_state.positioning_path.trim(),
+                ui_state.acquisition_path.trim(),
+            );
+            if ui
+                .add_enabled(
+                    !p.is_empty() && !a.is_empty(),
+                    egui::Button::new("Open scan pair"),
+                )
+                .clicked()
+            {
+                commands.push(Command::LoadCapture(CaptureSource::Files {
+                    positioning: PathBuf::from(p),
+                    acquisition: PathBuf::from(a),
+                }));
             }
         });
+    if !recent.is_empty() {
+        egui::CollapsingHeader::new("Recent captures")
+            .id_salt("recent")
+            .show(ui, |ui| {
+                for path in recent {
+                    let name = path
+                        .file_name()
+                        .map(|n| n.to_string_lossy().into_owned())
+                        .unwrap_or_default();
+                    if ui
+                        .link(name)
+                        .on_hover_text(path.display().to_string())
+                        .clicked()
+                    {
+                        commands.push(Command::LoadCapture(CaptureSource::Dir {
+                            dir: path.clone(),
+                        }));
+                    }
+                }
+            });
     }
     ui.add_space(4.0);
     if state.captures.is_empty() {
@@ -82,19 +135,27 @@ pub fn captures_ui(
         let status = c.status();
         ui.horizontal(|ui| {
             let shown = state.selected == Some(c.id);
-            if ui.selectable_label(shown, RichText::new(&c.name).strong()).clicked() {
+            if ui
+                .selectable_label(shown, RichText::new(&c.name).strong())
+                .clicked()
+            {
                 commands.push(Command::SelectCapture(c.id));
             }
             if status == CaptureStatus::Loading {
                 ui.spinner();
             }
-            let mut text = status.label().to_string();
-            if c.stale && c.solved.is_some() {
-                text.push_str(" (out of date)");
-            }
+            let text = if c.stale && c.solved.is_some() {
+                "out of date".to_string()
+            } else {
+                status.label().to_string()
+            };
             ui.label(RichText::new(text).color(status_color(status, ui)));
             ui.with_layout(egui::Layout::right_to_left(egui::Align::Center), |ui| {
-                if ui.small_button("close").on_hover_text("close this capture").clicked() {
+                if ui
+                    .small_button("close")
+                    .on_hover_text("close this capture")
+                    .clicked()
+                {
                     commands.push(Command::RemoveCapture(c.id));
                 }
             });

@@ -31,7 +31,11 @@ pub struct ConfigStore {
 /// `$DUAL_LIDAR_CALIB_CONFIG_DIR`, else `$XDG_CONFIG_HOME/dual-lidar-calib`,
 /// else `$HOME/.config/dual-lidar-calib`.
 pub fn default_config_dir() -> Option<PathBuf> {
-    let env = |name: &str| std::env::var_os(name).filter(|v| !v.is_empty()).map(PathBuf::from);
+    let env = |name: &str| {
+        std::env::var_os(name)
+            .filter(|v| !v.is_empty())
+            .map(PathBuf::from)
+    };
     env("DUAL_LIDAR_CALIB_CONFIG_DIR")
         .or_else(|| env("XDG_CONFIG_HOME").map(|d| d.join("dual-lidar-calib")))
         .or_else(|| env("HOME").map(|d| d.join(".config").join("dual-lidar-calib")))
@@ -96,7 +100,10 @@ mod tests {
         }
         store.add_recent(Path::new("/no/such/placement_3"));
         assert_eq!(store.config.recent_captures.len(), MAX_RECENT);
-        assert_eq!(store.config.recent_captures[0], PathBuf::from("/no/such/placement_3"));
+        assert_eq!(
+            store.config.recent_captures[0],
+            PathBuf::from("/no/such/placement_3")
+        );
         store.config.dark = Some(false);
         let (path, text) = store.to_write();
         ConfigStore::write(&path, &text).unwrap();

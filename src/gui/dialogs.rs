@@ -13,8 +13,12 @@ pub fn pick(purpose: DialogPurpose) -> Option<PathBuf> {
     let d = rfd::FileDialog::new();
     match purpose {
         DialogPurpose::CaptureDir => d.set_title("Open a capture directory").pick_folder(),
-        DialogPurpose::PositioningFile => scans(d.set_title("Positioning lidar scan file")).pick_file(),
-        DialogPurpose::AcquisitionFile => scans(d.set_title("Acquisition lidar scan file")).pick_file(),
+        DialogPurpose::PositioningFile => {
+            scans(d.set_title("Positioning lidar scan file")).pick_file()
+        }
+        DialogPurpose::AcquisitionFile => {
+            scans(d.set_title("Acquisition lidar scan file")).pick_file()
+        }
         DialogPurpose::RoughFile => json(d.set_title("Rough pose file")).pick_file(),
         DialogPurpose::OpenSession => json(d.set_title("Open a session")).pick_file(),
         DialogPurpose::SaveSession => json(d.set_title("Save the session"))

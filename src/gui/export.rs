@@ -37,10 +37,17 @@ pub fn combined_pose(state: &AppState) -> Option<(Pose, CombinedPose, usize)> {
         .captures
         .iter()
         .filter(|c| !c.stale)
-        .filter_map(|c| c.solution().map(|s| s.solution.positioning_from_acquisition))
+        .filter_map(|c| {
+            c.solution()
+                .map(|s| s.solution.positioning_from_acquisition)
+        })
         .collect();
     let combined = combine_placements(&poses)?;
-    Some((Pose::from_isometry(&combined.positioning_from_acquisition), combined, poses.len()))
+    Some((
+        Pose::from_isometry(&combined.positioning_from_acquisition),
+        combined,
+        poses.len(),
+    ))
 }
 
 /// The pose to export or copy: the one solved placement, or the mean of several.
@@ -49,7 +56,10 @@ pub fn final_pose(state: &AppState) -> Option<Isometry3<f64>> {
         .captures
         .iter()
         .filter(|c| !c.stale)
-        .filter_map(|c| c.solution().map(|s| s.solution.positioning_from_acquisition))
+        .filter_map(|c| {
+            c.solution()
+                .map(|s| s.solution.positioning_from_acquisition)
+        })
         .collect();
     match solved.as_slice() {
         [] => None,
@@ -62,7 +72,12 @@ pub fn final_pose(state: &AppState) -> Option<Isometry3<f64>> {
 pub fn clipboard_matrix(pose: &Isometry3<f64>) -> String {
     let m = pose.to_homogeneous();
     (0..4)
-        .map(|r| (0..4).map(|c| format!("{:.9}", m[(r, c)])).collect::<Vec<_>>().join(" "))
+        .map(|r| {
+            (0..4)
+                .map(|c| format!("{:.9}", m[(r, c)]))
+                .collect::<Vec<_>>()
+                .join(" ")
+        })
         .collect::<Vec<_>>()
         .join("\n")
 }
@@ -83,7 +98,12 @@ pub fn clipboard_pose(pose: &Isometry3<f64>) -> String {
     )
 }
 
-pub fn menu_bar_ui(ui: &mut egui::Ui, state: &AppState, ui_state: &mut UiState, commands: &mut Vec<Command>) {
+pub fn menu_bar_ui(
+    ui: &mut egui::Ui,
+    state: &AppState,
+    ui_state: &mut UiState,
+    commands: &mut Vec<Command>,
+) {
     egui::MenuBar::new().ui(ui, |ui| {
         ui.menu_button("File", |ui| {
             let items = [
@@ -109,7 +129,11 @@ pub fn menu_bar_ui(ui: &mut egui::Ui, state: &AppState, ui_state: &mut UiState, 
             ui.label("Every file dialog has a typed-path field beside it.");
         });
         ui.with_layout(egui::Layout::right_to_left(egui::Align::Center), |ui| {
-            let label = if state.dark { "Light theme" } else { "Dark theme" };
+            let label = if state.dark {
+                "Light theme"
+            } else {
+                "Dark theme"
+            };
             if ui.button(label).clicked() {
                 commands.push(Command::SetDark(!state.dark));
             }
@@ -121,17 +145,24 @@ pub fn menu_bar_ui(ui: &mut egui::Ui, state: &AppState, ui_state: &mut UiState, 
     });
 }
 
-pub fn status_bar_ui(ui: &mut egui::Ui, state: &AppState, busy: usize, frame_ms: f32) {
+pub fn status_bar_ui(ui: &mut egui::Ui, state: &AppState, busy: usize, frame_ms: Option<f32>) {
     ui.horizontal(|ui| {
-        ui.weak(format!("frame {frame_ms:.1} ms"));
-        ui.separator();
+        if let Some(ms) = frame_ms {
+            ui.weak(format!("frame {ms:.1} ms"))
+                .on_hover_text("CPU time of the app's last frames (drawing excluded)");
+            ui.separator();
+        }
         if busy > 0 {
             ui.spinner();
             ui.weak(format!("{busy} job(s) running"));
             ui.separator();
         }
         if let Some(m) = state.last_message() {
-            let color = if m.error { ui.visuals().error_fg_color } else { ui.visuals().text_color() };
+            let color = if m.error {
+                ui.visuals().error_fg_color
+            } else {
+                ui.visuals().text_color()
+            };
             ui.label(RichText::new(&m.text).color(color));
         }
     });
@@ -139,14 +170,25 @@ pub fn status_bar_ui(ui: &mut egui::Ui, state: &AppState, busy: usize, frame_ms:
 
 pub fn session_ui(ui: &mut egui::Ui, ui_state: &mut UiState, commands: &mut Vec<Command>) {
     ui.heading("Session");
-    path_field_ui(ui, "Session file", &mut ui_state.session_path, "session.json");
+    path_field_ui(
+        ui,
+        "Session file",
+        &mut ui_state.session_path,
+        "session.json",
+    );
     let path = ui_state.session_path.trim().to_string();
     ui.horizontal(|ui| {
         let has = !path.is_empty();
-        if ui.add_enabled(has, egui::Button::new("Save session")).clicked() {
+        if ui
+            .add_enabled(has, egui::Button::new("Save session"))
+            .clicked()
+        {
             commands.push(Command::SaveSession(PathBuf::from(&path)));
         }
-        if ui.add_enabled(has, egui::Button::new("Open session")).clicked() {
+        if ui
+            .add_enabled(has, egui::Button::new("Open session"))
+            .clicked()
+        {
             commands.push(Command::LoadSession(PathBuf::from(&path)));
         }
     });
@@ -160,24 +202,49 @@ pub fn session_ui(ui: &mut egui::Ui, ui_state: &mut UiState, commands: &mut Vec<
     });
 }
 
-pub fn export_ui(ui: &mut egui::Ui, state: &AppState, ui_state: &mut UiState, commands: &mut Vec<Command>) {
+pub fn export_ui(
+    ui: &mut egui::Ui,
+    state: &AppState,
+    ui_state: &mut UiState,
+    commands: &mut Vec<Command>,
+) {
     ui.heading("Export");
     let solved = final_pose(state).is_some();
-    path_field_ui(ui, "Result file", &mut ui_state.export_path, "calibration.json");
+    path_field_ui(
+        ui,
+        "Result file",
+        &mut ui_state.export_path,
+        "calibration.json",
+    );
     let path = ui_state.export_path.trim().to_string();
     ui.horizontal(|ui| {
-        if ui.add_enabled(solved && !path.is_empty(), egui::Button::new("Export result")).clicked() {
+        if ui
+            .add_enabled(
+                solved && !path.is_empty(),
+                egui::Button::new("Export result"),
+            )
+            .clicked()
+        {
             commands.push(Command::ExportResult(PathBuf::from(&path)));
         }
-        if ui.add_enabled(solved, egui::Button::new("Browse…")).clicked() {
+        if ui
+            .add_enabled(solved, egui::Button::new("Browse…"))
+            .clicked()
+        {
             commands.push(Command::Dialog(DialogPurpose::ExportResult));
         }
     });
     ui.horizontal(|ui| {
-        if ui.add_enabled(solved, egui::Button::new("Copy 4×4 matrix")).clicked() {
+        if ui
+            .add_enabled(solved, egui::Button::new("Copy 4×4 matrix"))
+            .clicked()
+        {
             commands.push(Command::CopyMatrix);
         }
-        if ui.add_enabled(solved, egui::Button::new("Copy xyz / rpy")).clicked() {
+        if ui
+            .add_enabled(solved, egui::Button::new("Copy xyz / rpy"))
+            .clicked()
+        {
             commands.push(Command::CopyPose);
         }
     });
@@ -186,7 +253,12 @@ pub fn export_ui(ui: &mut egui::Ui, state: &AppState, ui_state: &mut UiState, co
     }
 }
 
-pub fn quit_dialog_ui(ctx: &egui::Context, state: &AppState, ui_state: &mut UiState, commands: &mut Vec<Command>) {
+pub fn quit_dialog_ui(
+    ctx: &egui::Context,
+    state: &AppState,
+    ui_state: &mut UiState,
+    commands: &mut Vec<Command>,
+) {
     if !ui_state.quit_dialog {
         return;
     }
@@ -198,7 +270,13 @@ pub fn quit_dialog_ui(ctx: &egui::Context, state: &AppState, ui_state: &mut UiSt
         }
         ui.horizontal(|ui| {
             let path = ui_state.export_path.trim().to_string();
-            if ui.add_enabled(!path.is_empty(), egui::Button::new(format!("Export to {path}"))).clicked() {
+            if ui
+                .add_enabled(
+                    !path.is_empty(),
+                    egui::Button::new(format!("Export to {path}")),
+                )
+                .clicked()
+            {
                 commands.push(Command::ExportResult(PathBuf::from(&path)));
                 commands.push(Command::CancelQuit);
             }
@@ -222,7 +300,10 @@ mod tests {
         let m = clipboard_matrix(&pose);
         assert_eq!(m.lines().count(), 4);
         assert!(m.lines().next().unwrap().ends_with("-0.330000000"), "{m}");
-        assert_eq!(m.lines().last().unwrap(), "0.000000000 0.000000000 0.000000000 1.000000000");
+        assert_eq!(
+            m.lines().last().unwrap(),
+            "0.000000000 0.000000000 0.000000000 1.000000000"
+        );
         let p = clipboard_pose(&pose);
         assert!(p.contains("xyz_m: -0.330000 0.010000 0.950000"), "{p}");
         assert!(p.contains("rpy_deg: 0.0000 30.0000 0.0000"), "{p}");

@@ -25,45 +25,60 @@ pub fn judge_ui(ui: &mut egui::Ui, state: &AppState, ui_state: &mut UiState) {
         ui.weak("Solve the capture to compare before and after.");
         return;
     };
-    egui::ScrollArea::vertical().id_salt("judge").show(ui, |ui| {
-        ui.columns(2, |cols| {
-            cols[0].strong("Coplanarity f_cop (mean distance to the ideal faces)");
-            fcop_table_ui(&mut cols[0], s);
-            fcop_bars_ui(&mut cols[1], s);
-        });
-        ui.strong("Signed residuals per face (mm): rough pose vs calibrated");
-        histograms_ui(ui, s);
-        ui.horizontal(|ui| {
-            ui.strong("Acquisition points in the positioning frame:");
-            ui.selectable_value(&mut ui_state.judge_mode, JudgeMode::Rough, "rough pose");
-            ui.selectable_value(&mut ui_state.judge_mode, JudgeMode::Calibrated, "calibrated");
-            ui.selectable_value(&mut ui_state.judge_mode, JudgeMode::SideBySide, "both");
-        });
-        match ui_state.judge_mode {
-            JudgeMode::Rough => projections_ui(ui, "rough pose", &s.before),
-            JudgeMode::Calibrated => projections_ui(ui, "calibrated", &s.after),
-            JudgeMode::SideBySide => {
-                projections_ui(ui, "rough pose", &s.before);
-                projections_ui(ui, "calibrated", &s.after);
+    egui::ScrollArea::vertical()
+        .id_salt("judge")
+        .show(ui, |ui| {
+            ui.columns(2, |cols| {
+                cols[0].strong("Coplanarity f_cop (mean distance to the ideal faces)");
+                fcop_table_ui(&mut cols[0], s);
+                fcop_bars_ui(&mut cols[1], s);
+            });
+            ui.strong("Signed residuals per face (mm): rough pose vs calibrated");
+            histograms_ui(ui, s);
+            ui.horizontal(|ui| {
+                ui.strong("Acquisition points in the positioning frame:");
+                ui.selectable_value(&mut ui_state.judge_mode, JudgeMode::Rough, "rough pose");
+                ui.selectable_value(
+                    &mut ui_state.judge_mode,
+                    JudgeMode::Calibrated,
+                    "calibrated",
+                );
+                ui.selectable_value(&mut ui_state.judge_mode, JudgeMode::SideBySide, "both");
+            });
+            match ui_state.judge_mode {
+                JudgeMode::Rough => projections_ui(ui, "rough pose", &s.before),
+                JudgeMode::Calibrated => projections_ui(ui, "calibrated", &s.after),
+                JudgeMode::SideBySide => {
+                    projections_ui(ui, "rough pose", &s.before);
+                    projections_ui(ui, "calibrated", &s.after);
+                }
             }
-        }
-    });
+        });
 }
 
 fn fcop_table_ui(ui: &mut egui::Ui, s: &Solved) {
     let (b, a) = (&s.solution.f_cop_before, &s.solution.f_cop_after);
-    egui::Grid::new("fcop").num_columns(3).striped(true).spacing([16.0, 3.0]).show(ui, |ui| {
-        ui.label("face");
-        ui.strong("before");
-        ui.strong("after");
-        ui.end_row();
-        for (name, before, after) in [("A", b.a, a.a), ("B", b.b, a.b), ("C", b.c, a.c), ("all", b.all, a.all)] {
-            ui.label(name);
-            ui.monospace(fmt(before * 1e3, 2, "mm"));
-            ui.monospace(RichText::new(fmt(after * 1e3, 2, "mm")).strong());
+    egui::Grid::new("fcop")
+        .num_columns(3)
+        .striped(true)
+        .spacing([16.0, 3.0])
+        .show(ui, |ui| {
+            ui.label("face");
+            ui.strong("before");
+            ui.strong("after");
             ui.end_row();
-        }
-    });
+            for (name, before, after) in [
+                ("A", b.a, a.a),
+                ("B", b.b, a.b),
+                ("C", b.c, a.c),
+                ("all", b.all, a.all),
+            ] {
+                ui.label(name);
+                ui.monospace(fmt(before * 1e3, 2, "mm"));
+                ui.monospace(RichText::new(fmt(after * 1e3, 2, "mm")).strong());
+                ui.end_row();
+            }
+        });
 }
 
 fn fcop_bars_ui(ui: &mut egui::Ui, s: &Solved) {
@@ -105,18 +120,26 @@ fn fcop_bars_ui(ui: &mut egui::Ui, s: &Solved) {
 
 fn histograms_ui(ui: &mut egui::Ui, s: &Solved) {
     let (before, after) = (s.before.residuals.faces(), s.after.residuals.faces());
-    let range = residual_range_m(&[before[0], before[1], before[2], after[0], after[1], after[2]]);
+    let range = residual_range_m(&[
+        before[0], before[1], before[2], after[0], after[1], after[2],
+    ]);
     let bins = 40;
     ui.columns(3, |cols| {
         for (face, col) in cols.iter_mut().enumerate() {
             let chart = |values: &[f64], name: &str, color: Color32| {
                 let h = histogram(values, -range, range, bins);
                 let bars: Vec<Bar> = (0..h.counts.len())
-                    .map(|i| Bar::new(h.center(i) * 1e3, h.counts[i] as f64).width(h.bin_width * 1e3))
+                    .map(|i| {
+                        Bar::new(h.center(i) * 1e3, h.counts[i] as f64).width(h.bin_width * 1e3)
+                    })
                     .collect();
                 BarChart::new(name, bars).color(color)
             };
-            col.label(RichText::new(format!("face {}", FACES[face])).color(face_color(face)).strong());
+            col.label(
+                RichText::new(format!("face {}", FACES[face]))
+                    .color(face_color(face))
+                    .strong(),
+            );
             Plot::new(("residual_hist", face))
                 .height(120.0)
                 .legend(Legend::default())
@@ -149,16 +172,18 @@ fn projections_ui(ui: &mut egui::Ui, title: &str, p: &Projection) {
                 .data_aspect(1.0)
                 .x_axis_label(xl)
                 .y_axis_label(yl)
-                .link_axis(egui::Id::unique(("projection_link", name)), [true, true])
                 .show(col, |plot_ui| {
-                    for face in 0..3 {
+                    for (face, name) in FACES.iter().enumerate() {
                         let corners = p.ideal.outline(face, p.sizes[face]);
                         let poly: Vec<[f64; 2]> = corners.iter().map(|q| [q[i], q[j]]).collect();
                         let color = face_color(face);
-                        plot_ui.polygon(outline(format!("ideal face {}", FACES[face]), poly, color).allow_hover(false));
-                        let pts: Vec<[f64; 2]> = p.points[face].iter().map(|q| [q[i], q[j]]).collect();
+                        plot_ui.polygon(
+                            outline(format!("ideal face {name}"), poly, color).allow_hover(false),
+                        );
+                        let pts: Vec<[f64; 2]> =
+                            p.points[face].iter().map(|q| [q[i], q[j]]).collect();
                         plot_ui.points(
-                            Points::new(format!("L_{} points", FACES[face]), decimate(&pts, 3000))
+                            Points::new(format!("L_{name} points"), decimate(&pts, 3000))
                                 .radius(1.8)
                                 .color(color),
                         );

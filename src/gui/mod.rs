@@ -5,6 +5,7 @@
 
 mod app;
 mod apply;
+mod apply_files;
 mod assignment_panel;
 mod captures_panel;
 pub mod command;
@@ -16,6 +17,7 @@ mod plot;
 mod replies;
 mod result_panel;
 mod rough_panel;
+mod scan_items;
 mod scan_view;
 mod segment_panel;
 pub mod state;

@@ -56,8 +56,15 @@ pub fn decimate<T: Copy>(items: &[T], max: usize) -> Vec<T> {
 }
 
 /// A polyline item.
-pub fn polyline<'a>(name: impl Into<String>, points: Vec<[f64; 2]>, color: Color32, width: f32) -> Line<'a> {
-    Line::new(name, PlotPoints::from(points)).color(color).width(width)
+pub fn polyline<'a>(
+    name: impl Into<String>,
+    points: Vec<[f64; 2]>,
+    color: Color32,
+    width: f32,
+) -> Line<'a> {
+    Line::new(name, PlotPoints::from(points))
+        .color(color)
+        .width(width)
 }
 
 /// A closed outline, lightly filled.
@@ -93,8 +100,16 @@ mod tests {
     #[test]
     fn role_colours_are_distinct_per_view() {
         assert_ne!(role_color(Role::HA), role_color(Role::HB));
-        let l = [role_color(Role::LA), role_color(Role::LB), role_color(Role::LC)];
+        let l = [
+            role_color(Role::LA),
+            role_color(Role::LB),
+            role_color(Role::LC),
+        ];
         assert!(l[0] != l[1] && l[1] != l[2] && l[0] != l[2]);
-        assert_eq!(role_color(Role::HA), role_color(Role::LA), "same face, same colour");
+        assert_eq!(
+            role_color(Role::HA),
+            role_color(Role::LA),
+            "same face, same colour"
+        );
     }
 }

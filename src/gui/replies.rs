@@ -19,7 +19,9 @@ impl CalibApp {
                 }
             }
             Reply::Loaded { id, result } => {
-                let Some(c) = self.state.capture_mut(id) else { return };
+                let Some(c) = self.state.capture_mut(id) else {
+                    return;
+                };
                 match result {
                     Ok(loaded) => {
                         if let (Some(a), None) = (loaded.assignment, &c.pending_draft) {
@@ -44,8 +46,14 @@ impl CalibApp {
                 views,
                 auto,
             } => self.analysed(id, generation, views, auto),
-            Reply::Solved { id, generation, result } => {
-                let Some(c) = self.state.capture_mut(id) else { return };
+            Reply::Solved {
+                id,
+                generation,
+                result,
+            } => {
+                let Some(c) = self.state.capture_mut(id) else {
+                    return;
+                };
                 if generation != c.solve_generation {
                     return;
                 }
@@ -56,7 +64,8 @@ impl CalibApp {
                     Ok(s) => {
                         let warnings = s.solution.warnings.len();
                         self.state.unsaved_result = true;
-                        self.state.info(format!("{name}: solved ({warnings} warning(s))"));
+                        self.state
+                            .info(format!("{name}: solved ({warnings} warning(s))"));
                     }
                     Err(e) => self.state.error(format!("{name}: {e}")),
                 }
@@ -69,7 +78,8 @@ impl CalibApp {
                     self.state.rough = Some(rough);
                     self.state.rough_file = Some(path.clone());
                     self.ui.rough_path = path.display().to_string();
-                    self.state.info(format!("rough pose read from {}", path.display()));
+                    self.state
+                        .info(format!("rough pose read from {}", path.display()));
                     self.rough_changed();
                 }
                 Err(e) => self.state.error(e),
@@ -78,7 +88,8 @@ impl CalibApp {
                 Ok(session) => {
                     self.ui.session_path = path.display().to_string();
                     self.restore_session(session);
-                    self.state.info(format!("session restored from {}", path.display()));
+                    self.state
+                        .info(format!("session restored from {}", path.display()));
                 }
                 Err(e) => self.state.error(e),
             },
@@ -94,14 +105,17 @@ impl CalibApp {
                         }
                     }
                     if what != "settings" {
-                        self.state.info(format!("{what} written to {}", path.display()));
+                        self.state
+                            .info(format!("{what} written to {}", path.display()));
                     }
                 }
                 Err(e) => self.state.error(e),
             },
             Reply::Dialog { purpose, path } => match path {
                 Some(path) => self.dialog_answered(purpose, path),
-                None => self.state.info("no file chosen (you can type the path instead)"),
+                None => self
+                    .state
+                    .info("no file chosen (you can type the path instead)"),
             },
         }
     }
@@ -115,7 +129,9 @@ impl CalibApp {
     ) {
         let limits = self.state.check_limits();
         let has_rough = self.state.rough.is_some();
-        let Some(c) = self.state.capture_mut(id) else { return };
+        let Some(c) = self.state.capture_mut(id) else {
+            return;
+        };
         if generation != c.analysis_generation {
             return;
         }
@@ -174,7 +190,9 @@ impl CalibApp {
             }),
             rough_file: s.rough_file.clone(),
             settings: s.settings,
-            selected: s.selected.and_then(|id| s.captures.iter().position(|c| c.id == id)),
+            selected: s
+                .selected
+                .and_then(|id| s.captures.iter().position(|c| c.id == id)),
         }
     }
 
@@ -230,7 +248,9 @@ impl CalibApp {
 
     /// Writes the GUI's config file in the background.
     pub(super) fn save_config(&mut self) {
-        let Some((path, text)) = self.config.as_ref().map(|c| c.to_write()) else { return };
+        let Some((path, text)) = self.config.as_ref().map(|c| c.to_write()) else {
+            return;
+        };
         self.worker.run(move |_| Reply::Wrote {
             what: "settings",
             result: ConfigStore::write(&path, &text).map_err(|e| e.to_string()),
@@ -241,7 +261,9 @@ impl CalibApp {
     /// On quit: the session goes to the autosave file, which is reopened next time.
     pub fn autosave(&mut self) {
         let session = self.to_session();
-        let Some(store) = &mut self.config else { return };
+        let Some(store) = &mut self.config else {
+            return;
+        };
         let path = store.autosave_path();
         let _ = std::fs::create_dir_all(&store.dir);
         if write_session(&path, &session).is_ok() {

@@ -20,21 +20,35 @@ pub const ROUGH_LABELS: [(&str, &str); 6] = [
 
 /// A typed number, if it is one (finite).
 pub fn parse_number(text: &str) -> Option<f64> {
-    text.trim().replace(',', ".").parse::<f64>().ok().filter(|v| v.is_finite())
+    text.trim()
+        .replace(',', ".")
+        .parse::<f64>()
+        .ok()
+        .filter(|v| v.is_finite())
 }
 
 /// The pose the six fields describe, if all are numbers.
 pub fn typed_pose(fields: &[String; 6]) -> Option<Pose> {
-    let v: Vec<f64> = fields.iter().map(|f| parse_number(f)).collect::<Option<_>>()?;
+    let v: Vec<f64> = fields
+        .iter()
+        .map(|f| parse_number(f))
+        .collect::<Option<_>>()?;
     Some(Pose::new(
         [v[0] * 1e-3, v[1] * 1e-3, v[2] * 1e-3],
         [v[3].to_radians(), v[4].to_radians(), v[5].to_radians()],
     ))
 }
 
-/// A text field that turns red while its text is not a number.
-pub fn number_field_ui(ui: &mut egui::Ui, label: &str, text: &mut String, width: f32) -> egui::Response {
-    let valid = parse_number(text).is_some();
+/// A text field that turns red while its text is not a number (with
+/// `optional`, an empty field is not marked).
+pub fn number_field_ui(
+    ui: &mut egui::Ui,
+    label: &str,
+    text: &mut String,
+    width: f32,
+    optional: bool,
+) -> egui::Response {
+    let valid = parse_number(text).is_some() || (optional && text.trim().is_empty());
     let l = ui.label(label);
     let mut edit = egui::TextEdit::singleline(text).desired_width(width);
     if !valid {
@@ -42,22 +56,41 @@ pub fn number_field_ui(ui: &mut egui::Ui, label: &str, text: &mut String, width:
     }
     let r = ui.add(edit).labelled_by(l.id);
     if !valid {
-        ui.painter()
-            .rect_stroke(r.rect, 2.0, egui::Stroke::new(1.5, ui.visuals().error_fg_color), egui::StrokeKind::Outside);
+        ui.painter().rect_stroke(
+            r.rect,
+            2.0,
+            egui::Stroke::new(1.5, ui.visuals().error_fg_color),
+            egui::StrokeKind::Outside,
+        );
         r.on_hover_text("not a number")
     } else {
         r
     }
 }
 
-pub fn rough_ui(ui: &mut egui::Ui, state: &AppState, ui_state: &mut UiState, commands: &mut Vec<Command>) {
+pub fn rough_ui(
+    ui: &mut egui::Ui,
+    state: &AppState,
+    ui_state: &mut UiState,
+    commands: &mut Vec<Command>,
+) {
     ui.heading("Rough pose");
     ui.weak("positioning_from_acquisition, measured by hand");
-    let r = path_field_ui(ui, "Rough pose file", &mut ui_state.rough_path, "rough.json");
+    let r = path_field_ui(
+        ui,
+        "Rough pose file",
+        &mut ui_state.rough_path,
+        "rough.json",
+    );
     let enter = r.lost_focus() && ui.input(|i| i.key_pressed(egui::Key::Enter));
     ui.horizontal(|ui| {
         let path = ui_state.rough_path.trim().to_string();
-        if (ui.add_enabled(!path.is_empty(), egui::Button::new("Read file")).clicked() || enter) && !path.is_empty() {
+        if (ui
+            .add_enabled(!path.is_empty(), egui::Button::new("Read file"))
+            .clicked()
+            || enter)
+            && !path.is_empty()
+        {
             commands.push(Command::LoadRoughFile(path.into()));
         }
         if ui.button("Browse…").clicked() {
@@ -66,30 +99,47 @@ pub fn rough_ui(ui: &mut egui::Ui, state: &AppState, ui_state: &mut UiState, com
     });
     let mut commit = false;
     let mut force = false;
-    egui::Grid::new("rough_grid").num_columns(6).spacing([4.0, 4.0]).show(ui, |ui| {
-        for row in 0..2 {
-            for col in 0..3 {
-                let i = row * 3 + col;
-                let (name, unit) = ROUGH_LABELS[i];
-                let r = number_field_ui(ui, &format!("{name} ({unit})"), &mut ui_state.rough_fields[i], 56.0);
-                if r.changed() {
-                    ui_state.rough_edited = true;
+    let all_empty = ui_state.rough_fields.iter().all(|f| f.trim().is_empty());
+    egui::Grid::new("rough_grid")
+        .num_columns(6)
+        .spacing([4.0, 4.0])
+        .show(ui, |ui| {
+            for row in 0..2 {
+                for col in 0..3 {
+                    let i = row * 3 + col;
+                    let (name, unit) = ROUGH_LABELS[i];
+                    let r = number_field_ui(
+                        ui,
+                        &format!("{name} ({unit})"),
+                        &mut ui_state.rough_fields[i],
+                        56.0,
+                        all_empty,
+                    );
+                    if r.changed() {
+                        ui_state.rough_edited = true;
+                    }
+                    commit |= r.lost_focus();
                 }
-                commit |= r.lost_focus();
+                ui.end_row();
             }
-            ui.end_row();
-        }
-    });
+        });
     let typed = typed_pose(&ui_state.rough_fields);
     ui.horizontal(|ui| {
-        if ui.add_enabled(typed.is_some(), egui::Button::new("Use typed pose")).clicked() {
+        if ui
+            .add_enabled(typed.is_some(), egui::Button::new("Use typed pose"))
+            .clicked()
+        {
             force = true;
         }
         match (&state.rough, &state.rough_file) {
-            (None, _) => ui.label(RichText::new("no rough pose yet").color(ui.visuals().warn_fg_color)),
+            (None, _) => {
+                ui.label(RichText::new("no rough pose yet").color(ui.visuals().warn_fg_color))
+            }
             (Some(_), Some(f)) => ui.weak(format!(
                 "from {}",
-                f.file_name().map(|n| n.to_string_lossy()).unwrap_or_default()
+                f.file_name()
+                    .map(|n| n.to_string_lossy())
+                    .unwrap_or_default()
             )),
             (Some(_), None) => ui.weak("typed"),
         };

@@ -3,13 +3,13 @@
 //! its field of view, role windows whose edges can be dragged. Hovering a
 //! segment highlights it and shows its fit; clicking selects it.
 
-use egui::{Align2, Color32, RichText};
-use egui_plot::{Legend, LineStyle, MarkerShape, Plot, PlotPoint, Points, Text};
+use egui::RichText;
+use egui_plot::{Legend, Plot, PlotPoint};
 use nalgebra::Point2;
 
 use super::app::UiState;
 use super::command::Command;
-use super::plot::{decimate, loose_color, polyline, role_color, segment_color};
+use super::scan_items::{fov_items, points_items, segment_items, window_items};
 use super::state::{AppState, CaptureEntry};
 use crate::assign::{bearing_of, distance_to_ray_m, nearest_segment, Role, RoleWindow};
 use crate::pipeline::SensorView;
@@ -17,11 +17,14 @@ use crate::scan::SensorRole;
 
 /// Pointer reach for picking a segment or a window edge (points).
 const PICK_PX: f64 = 8.0;
-/// At most this many points are drawn per view.
-const MAX_DRAWN: usize = 6000;
 
 /// Both scan views of the shown capture, side by side.
-pub fn scans_ui(ui: &mut egui::Ui, state: &AppState, ui_state: &mut UiState, commands: &mut Vec<Command>) {
+pub fn scans_ui(
+    ui: &mut egui::Ui,
+    state: &AppState,
+    ui_state: &mut UiState,
+    commands: &mut Vec<Command>,
+) {
     let Some(c) = state.shown() else {
         ui.centered_and_justified(|ui| {
             ui.label("Open a capture directory (left panel, drag and drop, or the command line) to see its scans.");
@@ -29,7 +32,10 @@ pub fn scans_ui(ui: &mut egui::Ui, state: &AppState, ui_state: &mut UiState, com
         return;
     };
     if let Some(e) = &c.load_error {
-        ui.colored_label(ui.visuals().error_fg_color, format!("{}: could not be loaded", c.name));
+        ui.colored_label(
+            ui.visuals().error_fg_color,
+            format!("{}: could not be loaded", c.name),
+        );
         ui.label(RichText::new(e).color(ui.visuals().error_fg_color));
         return;
     }
@@ -40,11 +46,40 @@ pub fn scans_ui(ui: &mut egui::Ui, state: &AppState, ui_state: &mut UiState, com
         });
         return;
     };
+    ui.horizontal(|ui| {
+        let help = "drag: pan, wheel: zoom, drag a window edge to move it, hover a segment for its fit, click to select";
+        if ui.checkbox(&mut ui_state.zoom_target, "zoom to the target").on_hover_text(help).changed() {
+            ui_state.reset_scan_views = true;
+        }
+        if ui.button("Reset views").on_hover_text(help).clicked() {
+            ui_state.reset_scan_views = true;
+        }
+    });
+    let reset = std::mem::take(&mut ui_state.reset_scan_views);
     let height = (ui.available_height() - 40.0).max(200.0);
-    ui.columns(2, |cols| {
-        let sensors = [SensorRole::Positioning, SensorRole::Acquisition];
-        for (col, sensor) in cols.iter_mut().zip(sensors) {
-            scan_plot_ui(col, c, views.get(sensor), sensor, state.dark, ui_state, commands, height);
+    let gap = ui.spacing().item_spacing.x;
+    let width = ((ui.available_width() - gap) / 2.0).max(150.0);
+    ui.horizontal_top(|ui| {
+        for sensor in [SensorRole::Positioning, SensorRole::Acquisition] {
+            ui.allocate_ui_with_layout(
+                egui::vec2(width, height + 30.0),
+                egui::Layout::top_down(egui::Align::Min),
+                |ui| {
+                    ui.set_width(width);
+                    let size = [width, height];
+                    scan_plot_ui(
+                        ui,
+                        c,
+                        views.get(sensor),
+                        sensor,
+                        state.dark,
+                        ui_state,
+                        commands,
+                        size,
+                        reset,
+                    );
+                },
+            );
         }
     });
 }
@@ -66,40 +101,70 @@ fn scan_plot_ui(
     dark: bool,
     ui_state: &mut UiState,
     commands: &mut Vec<Command>,
-    height: f32,
+    [width, height]: [f32; 2],
+    reset: bool,
 ) {
     let title = match sensor {
         SensorRole::Positioning => "Positioning lidar P (level)",
         SensorRole::Acquisition => "Acquisition lidar A (pitched)",
     };
-    ui.horizontal(|ui| {
+    ui.horizontal_wrapped(|ui| {
         ui.strong(title);
-        ui.label(format!("{} points, {} segments", view.points.len(), view.segments.len()));
+        ui.weak(format!(
+            "{} points, {} segments",
+            view.points.len(),
+            view.segments.len()
+        ));
     });
     let plot_id = egui::Id::unique(("scan_plot", sensor));
     let previous: Hover = ui.data(|d| d.get_temp(plot_id)).unwrap_or_default();
-    let dragging = ui_state.dragging.filter(|_| ui.input(|i| i.pointer.primary_down()));
+    let dragging = ui_state
+        .dragging
+        .filter(|_| ui.input(|i| i.pointer.primary_down()));
     let windows: Vec<(Role, RoleWindow)> = Role::ALL
         .into_iter()
         .filter_map(|r| c.draft.get(r).map(|w| (r, w)))
         .filter(|(_, w)| w.sensor == sensor)
         .collect();
-    let selected = c.selected_segment.filter(|(s, _)| *s == sensor).map(|(_, id)| id);
+    let selected = c
+        .selected_segment
+        .filter(|(s, _)| *s == sensor)
+        .map(|(_, id)| id);
     let reach = view.points.iter().map(|p| p.range_m).fold(1.0, f64::max) * 1.05;
-    let plot = Plot::new(plot_id)
+    let mut plot = Plot::new(plot_id)
         .data_aspect(1.0)
+        .width(width)
         .height(height)
         .x_axis_label("x (m)")
         .y_axis_label("y (m)")
         .legend(Legend::default().position(egui_plot::Corner::LeftTop))
         .allow_drag(previous.edge.is_none() && dragging.is_none())
         .allow_double_click_reset(true);
+    if ui_state.zoom_target {
+        // The assigned faces and the sensor, with a margin.
+        let (mut lo, mut hi) = ([0.0f64, 0.0], [0.0f64, 0.0]);
+        for (_, w) in &windows {
+            for p in w.window.select(&view.points) {
+                lo = [lo[0].min(p.xy.x), lo[1].min(p.xy.y)];
+                hi = [hi[0].max(p.xy.x), hi[1].max(p.xy.y)];
+            }
+        }
+        if !windows.is_empty() {
+            plot = plot
+                .default_x_bounds(lo[0] - 0.5, hi[0] + 0.5)
+                .default_y_bounds(lo[1] - 0.5, hi[1] + 0.5);
+        }
+    }
+    if reset {
+        plot = plot.reset();
+    }
     let response = plot.show(ui, |plot_ui| {
         fov_items(plot_ui, view, reach, dark);
         points_items(plot_ui, view, dark);
         let hover_query = plot_ui.pointer_coordinate().map(|p| Point2::new(p.x, p.y));
         let m_per_px = plot_ui.transform().dvalue_dpos()[0].abs();
-        let hovered = hover_query.and_then(|q| nearest_segment(&view.segments, &view.points, &q, PICK_PX * m_per_px));
+        let hovered = hover_query
+            .and_then(|q| nearest_segment(&view.segments, &view.points, &q, PICK_PX * m_per_px));
         segment_items(plot_ui, c, view, sensor, dark, hovered, selected);
         let edge = hover_query.and_then(|q| {
             windows
@@ -111,7 +176,13 @@ fn scan_plot_ui(
                 .map(|(r, e, _)| (r, e))
         });
         window_items(plot_ui, &windows, reach, edge.or(dragging));
-        (Hover { segment: hovered, edge }, hover_query)
+        (
+            Hover {
+                segment: hovered,
+                edge,
+            },
+            hover_query,
+        )
     });
     let (hover, query) = response.inner;
     ui.data_mut(|d| {
@@ -171,120 +242,17 @@ fn scan_plot_ui(
 
 /// Where (in screen points) the middle point of a segment was drawn in the
 /// last frame: what a click on that segment would hit.
-pub fn segment_screen_pos(ctx: &egui::Context, c: &CaptureEntry, sensor: SensorRole, id: usize) -> Option<egui::Pos2> {
+pub fn segment_screen_pos(
+    ctx: &egui::Context,
+    c: &CaptureEntry,
+    sensor: SensorRole,
+    id: usize,
+) -> Option<egui::Pos2> {
     let plot_id = egui::Id::unique(("scan_plot", sensor));
-    let transform: egui_plot::PlotTransform = ctx.data(|d| d.get_temp(plot_id.with("transform")))?;
+    let transform: egui_plot::PlotTransform =
+        ctx.data(|d| d.get_temp(plot_id.with("transform")))?;
     let view = c.views.as_ref()?.get(sensor).clone();
     let s = view.segments.iter().find(|s| s.id == id)?;
     let p = view.points.get((s.first + s.last) / 2)?.xy;
     Some(transform.position_from_point(&PlotPoint::new(p.x, p.y)))
-}
-
-fn fov_items(plot_ui: &mut egui_plot::PlotUi<'_>, view: &SensorView, reach: f64, dark: bool) {
-    let a = &view.averaged;
-    let n = a.mean_ranges_m.len();
-    let grey = if dark { Color32::from_gray(140) } else { Color32::from_gray(110) };
-    if n > 0 {
-        let ends = [a.angle_min_rad, a.bearing_rad(n - 1)];
-        for (k, b) in ends.into_iter().enumerate() {
-            let name = if k == 0 { "field of view" } else { "" };
-            let line = polyline(name, vec![[0.0, 0.0], [reach * b.cos(), reach * b.sin()]], grey, 1.0)
-                .style(LineStyle::dashed_loose());
-            plot_ui.line(line.allow_hover(false));
-        }
-    }
-    plot_ui.line(polyline("", vec![[0.0, 0.0], [0.3, 0.0]], grey, 2.0).allow_hover(false));
-    plot_ui.points(
-        Points::new("sensor origin", vec![[0.0, 0.0]])
-            .shape(MarkerShape::Diamond)
-            .radius(6.0)
-            .color(grey)
-            .filled(true),
-    );
-}
-
-fn points_items(plot_ui: &mut egui_plot::PlotUi<'_>, view: &SensorView, dark: bool) {
-    let mut in_segment = vec![false; view.points.len()];
-    for s in &view.segments {
-        for flag in in_segment.iter_mut().take(s.last + 1).skip(s.first) {
-            *flag = true;
-        }
-    }
-    let loose: Vec<[f64; 2]> = view
-        .points
-        .iter()
-        .zip(&in_segment)
-        .filter(|(_, inside)| !**inside)
-        .map(|(p, _)| [p.xy.x, p.xy.y])
-        .collect();
-    let loose = decimate(&loose, MAX_DRAWN / 2);
-    plot_ui.points(Points::new("", loose).radius(1.5).color(loose_color(dark)).allow_hover(false));
-}
-
-fn segment_items(
-    plot_ui: &mut egui_plot::PlotUi<'_>,
-    c: &CaptureEntry,
-    view: &SensorView,
-    sensor: SensorRole,
-    dark: bool,
-    hovered: Option<usize>,
-    selected: Option<usize>,
-) {
-    let text_color = if dark { Color32::from_gray(230) } else { Color32::from_gray(20) };
-    let budget = MAX_DRAWN / view.segments.len().max(1);
-    for s in &view.segments {
-        let roles = c.draft.roles_of_segment(sensor, s, &view.points);
-        let color = roles.first().map(|r| role_color(*r)).unwrap_or_else(|| segment_color(s.id, dark));
-        let pts: Vec<[f64; 2]> = s.points(&view.points).iter().map(|p| [p.xy.x, p.xy.y]).collect();
-        let highlight = hovered == Some(s.id) || selected == Some(s.id);
-        plot_ui.points(
-            Points::new("", decimate(&pts, budget))
-                .radius(if highlight { 3.0 } else { 2.0 })
-                .color(color.gamma_multiply(0.8))
-                .allow_hover(false),
-        );
-        let line = &s.fit.line;
-        let foot = |k: usize| {
-            let q = line.point + line.direction.into_inner() * line.along_m(&view.points[k].xy);
-            [q.x, q.y]
-        };
-        let (a, b) = (foot(s.first), foot(s.last));
-        let width = if roles.is_empty() { 1.5 } else { 3.0 } + if highlight { 2.5 } else { 0.0 };
-        let line_color = if selected == Some(s.id) { text_color } else { color };
-        plot_ui.line(polyline("", vec![a, b], line_color, width).allow_hover(false));
-        let mid = [(a[0] + b[0]) / 2.0, (a[1] + b[1]) / 2.0];
-        let role_text: Vec<&str> = roles.iter().map(|r| r.name()).collect();
-        let mut label = format!("#{} · {:.2} m · {} pts", s.id, s.length_m, s.n_points());
-        if !role_text.is_empty() {
-            label = format!("{} {label}", role_text.join("+"));
-        }
-        let rich = RichText::new(label).size(if highlight { 13.0 } else { 11.0 }).color(if roles.is_empty() {
-            text_color.gamma_multiply(0.75)
-        } else {
-            color
-        });
-        let rich = if roles.is_empty() { rich } else { rich.strong() };
-        plot_ui.text(Text::new("", PlotPoint::new(mid[0], mid[1]), rich).anchor(Align2::LEFT_BOTTOM));
-    }
-}
-
-fn window_items(
-    plot_ui: &mut egui_plot::PlotUi<'_>,
-    windows: &[(Role, RoleWindow)],
-    reach: f64,
-    active: Option<(Role, usize)>,
-) {
-    for (role, w) in windows {
-        let color = role_color(*role);
-        for (edge, b) in [(0, w.window.min_rad), (1, w.window.max_rad)] {
-            let hot = active == Some((*role, edge));
-            let name = if edge == 0 { format!("{role} window") } else { String::new() };
-            let line = polyline(name, vec![[0.0, 0.0], [reach * b.cos(), reach * b.sin()]], color, if hot { 3.0 } else { 1.0 })
-                .style(if hot { LineStyle::Solid } else { LineStyle::dashed_dense() });
-            plot_ui.line(line.allow_hover(false));
-        }
-        let mid = 0.5 * (w.window.min_rad + w.window.max_rad);
-        let at = PlotPoint::new(reach * mid.cos(), reach * mid.sin());
-        plot_ui.text(Text::new("", at, RichText::new(role.name()).strong().color(color).size(14.0)));
-    }
 }

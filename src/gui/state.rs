@@ -9,7 +9,8 @@ use nalgebra::Isometry3;
 use super::command::CaptureId;
 use super::worker::{Solved, Views};
 use crate::assign::{
-    check_assignment, AssignParams, AssignmentIssue, AutoAssignment, CheckLimits, DraftAssignment, ScanData,
+    check_assignment, AssignParams, AssignmentIssue, AutoAssignment, CheckLimits, DraftAssignment,
+    ScanData,
 };
 use crate::io::capture_dir::LoadedCapture;
 use crate::io::session::{CaptureSource, SessionSettings};
@@ -159,7 +160,9 @@ impl CaptureEntry {
 
     /// No issue stands in the way of solving.
     pub fn can_solve(&self) -> bool {
-        self.loaded.is_some() && self.draft.complete().is_some() && !self.issues.iter().any(|i| i.is_blocking())
+        self.loaded.is_some()
+            && self.draft.complete().is_some()
+            && !self.issues.iter().any(|i| i.is_blocking())
     }
 }
 

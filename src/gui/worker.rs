@@ -15,7 +15,9 @@ use crate::io::session::{load_capture_source, read_role_file, CaptureSource, Ses
 use crate::pipeline::{solve_capture, PipelineSettings, PlacementAnalysis, SensorView};
 use crate::scan::{Capture, SensorRole};
 use crate::segment::{segment_scan, SegmentParams};
-use crate::solve::{face_residuals, points_in_positioning, FaceResiduals, IdealFaces, PlacementSolution};
+use crate::solve::{
+    face_residuals, points_in_positioning, FaceResiduals, IdealFaces, PlacementSolution,
+};
 
 /// Both lidars' averaged, segmented scans.
 #[derive(Debug, Clone, PartialEq)]
@@ -45,7 +47,11 @@ pub struct Projection {
 }
 
 impl Projection {
-    fn new(faces: [&[Point2<f64>]; 3], transform: &Isometry3<f64>, solution: &PlacementSolution) -> Self {
+    fn new(
+        faces: [&[Point2<f64>]; 3],
+        transform: &Isometry3<f64>,
+        solution: &PlacementSolution,
+    ) -> Self {
         let target = &solution.positioning_target;
         let vertex = &solution.vertex_in_acquisition;
         let points = points_in_positioning(faces, transform);
@@ -74,15 +80,43 @@ pub struct Solved {
 /// A reply from a background job.
 #[derive(Debug)]
 pub enum Reply {
-    Progress { id: CaptureId, text: String },
-    Loaded { id: CaptureId, result: Result<Arc<LoadedCapture>, String> },
-    Analysed { id: CaptureId, generation: u64, views: Arc<Views>, auto: Result<AutoAssignment, String> },
-    Solved { id: CaptureId, generation: u64, result: Result<Arc<Solved>, String> },
-    Rough { path: PathBuf, result: Result<Isometry3<f64>, String> },
-    Session { path: PathBuf, result: Result<Session, String> },
+    Progress {
+        id: CaptureId,
+        text: String,
+    },
+    Loaded {
+        id: CaptureId,
+        result: Result<Arc<LoadedCapture>, String>,
+    },
+    Analysed {
+        id: CaptureId,
+        generation: u64,
+        views: Arc<Views>,
+        auto: Result<AutoAssignment, String>,
+    },
+    Solved {
+        id: CaptureId,
+        generation: u64,
+        result: Result<Arc<Solved>, String>,
+    },
+    Rough {
+        path: PathBuf,
+        result: Result<Isometry3<f64>, String>,
+    },
+    Session {
+        path: PathBuf,
+        result: Result<Session, String>,
+    },
     /// A file was written (or not): what, where.
-    Wrote { what: &'static str, path: PathBuf, result: Result<(), String> },
-    Dialog { purpose: DialogPurpose, path: Option<PathBuf> },
+    Wrote {
+        what: &'static str,
+        path: PathBuf,
+        result: Result<(), String>,
+    },
+    Dialog {
+        purpose: DialogPurpose,
+        path: Option<PathBuf>,
+    },
 }
 
 impl Reply {
@@ -118,14 +152,16 @@ impl Worker {
     pub fn run(&mut self, job: impl FnOnce(&dyn Fn(Reply)) -> Reply + Send + 'static) {
         let tx = self.tx.clone();
         let ctx = self.ctx.clone();
-        let spawned = std::thread::Builder::new().name("calib-worker".into()).spawn(move || {
-            let send = |reply: Reply| {
-                let _ = tx.send(reply);
-                ctx.request_repaint();
-            };
-            let reply = job(&send);
-            send(reply);
-        });
+        let spawned = std::thread::Builder::new()
+            .name("calib-worker".into())
+            .spawn(move || {
+                let send = |reply: Reply| {
+                    let _ = tx.send(reply);
+                    ctx.request_repaint();
+                };
+                let reply = job(&send);
+                send(reply);
+            });
         if spawned.is_ok() {
             self.started += 1;
         }
@@ -154,7 +190,10 @@ pub fn load(id: CaptureId, source: &CaptureSource, progress: &dyn Fn(Reply)) -> 
             });
             load_capture_source(source)
         }
-        CaptureSource::Files { positioning, acquisition } => {
+        CaptureSource::Files {
+            positioning,
+            acquisition,
+        } => {
             progress(Reply::Progress {
                 id,
                 text: format!("reading {} (1 of 2)", positioning.display()),
@@ -166,7 +205,10 @@ pub fn load(id: CaptureId, source: &CaptureSource, progress: &dyn Fn(Reply)) -> 
                 });
                 let a = read_role_file(acquisition, SensorRole::Acquisition)?;
                 Ok(LoadedCapture {
-                    dir: positioning.parent().map(|d| d.to_path_buf()).unwrap_or_default(),
+                    dir: positioning
+                        .parent()
+                        .map(|d| d.to_path_buf())
+                        .unwrap_or_default(),
                     capture: Capture {
                         positioning: p,
                         acquisition: a,
@@ -225,7 +267,8 @@ pub fn solve(
     rough: &Isometry3<f64>,
     settings: &PipelineSettings,
 ) -> Result<Solved, String> {
-    let (analysis, solution) = solve_capture(capture, Some(assignment), rough, settings).map_err(|e| e.to_string())?;
+    let (analysis, solution) =
+        solve_capture(capture, Some(assignment), rough, settings).map_err(|e| e.to_string())?;
     let f = &analysis.face_points;
     let faces: [&[Point2<f64>]; 3] = [&f.l_a, &f.l_b, &f.l_c];
     let before = Projection::new(faces, &solution.rough, &solution);

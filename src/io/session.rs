@@ -34,7 +34,10 @@ pub enum CaptureSource {
     /// A capture directory (`positioning.json|csv`, `acquisition.json|csv`, `assignment.json`).
     Dir { dir: PathBuf },
     /// Two scan files.
-    Files { positioning: PathBuf, acquisition: PathBuf },
+    Files {
+        positioning: PathBuf,
+        acquisition: PathBuf,
+    },
 }
 
 impl CaptureSource {
@@ -53,7 +56,10 @@ impl CaptureSource {
     pub fn describe(&self) -> String {
         match self {
             CaptureSource::Dir { dir } => dir.display().to_string(),
-            CaptureSource::Files { positioning, acquisition } => {
+            CaptureSource::Files {
+                positioning,
+                acquisition,
+            } => {
                 format!("{} + {}", positioning.display(), acquisition.display())
             }
         }
@@ -66,11 +72,17 @@ impl CaptureSource {
 pub fn load_capture_source(source: &CaptureSource) -> Result<LoadedCapture> {
     match source {
         CaptureSource::Dir { dir } => load_capture_dir(dir),
-        CaptureSource::Files { positioning, acquisition } => {
+        CaptureSource::Files {
+            positioning,
+            acquisition,
+        } => {
             let p = read_role_file(positioning, SensorRole::Positioning)?;
             let a = read_role_file(acquisition, SensorRole::Acquisition)?;
             Ok(LoadedCapture {
-                dir: positioning.parent().map(Path::to_path_buf).unwrap_or_default(),
+                dir: positioning
+                    .parent()
+                    .map(Path::to_path_buf)
+                    .unwrap_or_default(),
                 capture: Capture {
                     positioning: p,
                     acquisition: a,
@@ -209,7 +221,11 @@ fn check_session(s: &Session) -> std::result::Result<(), String> {
     }
     if let Some(rough) = &s.rough {
         let p = rough.pose;
-        if p.xyz_m.iter().chain(p.rpy_rad.iter()).any(|v| !v.is_finite()) {
+        if p.xyz_m
+            .iter()
+            .chain(p.rpy_rad.iter())
+            .any(|v| !v.is_finite())
+        {
             return Err("rough pose must be finite numbers".into());
         }
     }
@@ -220,11 +236,17 @@ fn check_session(s: &Session) -> std::result::Result<(), String> {
     }
     let seg = &s.settings.segment;
     if !(seg.h0_m.is_finite() && seg.h0_m > 0.0) {
-        return Err(format!("segment.h0_m must be a positive number of metres, got {}", seg.h0_m));
+        return Err(format!(
+            "segment.h0_m must be a positive number of metres, got {}",
+            seg.h0_m
+        ));
     }
     if let Some(i) = s.selected {
         if i >= s.captures.len() {
-            return Err(format!("selected capture {i} does not exist ({} captures)", s.captures.len()));
+            return Err(format!(
+                "selected capture {i} does not exist ({} captures)",
+                s.captures.len()
+            ));
         }
     }
     Ok(())
@@ -233,7 +255,8 @@ fn check_session(s: &Session) -> std::result::Result<(), String> {
 /// Parses a session file's text.
 pub fn parse_session(text: &str) -> std::result::Result<Session, String> {
     let text = text.strip_prefix('\u{feff}').unwrap_or(text);
-    let session: Session = serde_json::from_str(text).map_err(|e| format!("invalid session JSON: {e}"))?;
+    let session: Session =
+        serde_json::from_str(text).map_err(|e| format!("invalid session JSON: {e}"))?;
     check_session(&session)?;
     Ok(session)
 }
@@ -252,7 +275,8 @@ pub fn read_session(path: &Path) -> Result<Session> {
 
 /// Writes a session file atomically.
 pub fn write_session(path: &Path, session: &Session) -> Result<()> {
-    let text = session_to_json(session).map_err(|m| Error::format(path, format!("refusing to write: {m}")))?;
+    let text = session_to_json(session)
+        .map_err(|m| Error::format(path, format!("refusing to write: {m}")))?;
     crate::io::write_atomic(path, text.as_bytes())
 }
 

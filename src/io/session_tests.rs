@@ -70,7 +70,11 @@ fn a_full_session_round_trips_through_text_and_file() {
     let path = dir.path().join("session.json");
     write_session(&path, &session).unwrap();
     assert_eq!(read_session(&path).unwrap(), session);
-    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1, "no temporary file left");
+    assert_eq!(
+        std::fs::read_dir(dir.path()).unwrap().count(),
+        1,
+        "no temporary file left"
+    );
 }
 
 #[test]
@@ -92,14 +96,23 @@ fn missing_fields_take_defaults() {
 fn bad_sessions_are_refused_in_one_line() {
     let cases = [
         ("{", "invalid session JSON"),
-        (r#"{"version": 2, "captures": []}"#, "session version 2 is not supported"),
+        (
+            r#"{"version": 2, "captures": []}"#,
+            "session version 2 is not supported",
+        ),
         (r#"{"version": 1}"#, "missing field `captures`"),
-        (r#"{"version": 1, "captures": [], "selected": 0}"#, "selected capture 0 does not exist"),
+        (
+            r#"{"version": 1, "captures": [], "selected": 0}"#,
+            "selected capture 0 does not exist",
+        ),
         (
             r#"{"version": 1, "captures": [], "settings": {"segment": {"h0_m": -1}}}"#,
             "segment.h0_m must be a positive number",
         ),
-        (r#"{"version": 1, "captures": [{"source": {"file": "x"}}]}"#, "invalid session JSON"),
+        (
+            r#"{"version": 1, "captures": [{"source": {"file": "x"}}]}"#,
+            "invalid session JSON",
+        ),
     ];
     for (text, expected) in cases {
         let err = parse_session(text).unwrap_err();
@@ -144,5 +157,8 @@ fn scan_file_pairs_load_and_swaps_are_caught() {
     let err = load_capture_source(&missing).unwrap_err().to_string();
     assert!(err.contains("capture directory not found"), "{err}");
     assert_eq!(missing.name(), "nope");
-    assert_eq!(source.name(), dir.path().file_name().unwrap().to_string_lossy());
+    assert_eq!(
+        source.name(),
+        dir.path().file_name().unwrap().to_string_lossy()
+    );
 }

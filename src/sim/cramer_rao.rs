@@ -9,7 +9,7 @@
 //! face B `x = 0` (`+e1`), face C `z = 0` (`+e3`), the normals toward the
 //! lidars; `world_from_target` is `positioning_from_target`.
 
-use nalgebra::{Isometry3, Matrix6};
+use nalgebra::{DMatrix, Isometry3, Matrix6};
 
 use super::{SensorModel, SimCapture, Simulation, RANGE_RESOLUTION_M};
 use crate::assign::Role;
@@ -17,21 +17,31 @@ use crate::refine::{
     free_slots, pose_vector, predicted_range, Face, Observation, Problem, RefineMode, Slot, State,
     TargetShape,
 };
-use crate::scan::SensorRole;
+use crate::scan::{AveragedScan, SensorRole};
 use crate::{Error, Result};
 
 /// Smallest eigenvalue of the information, relative to the largest, that
 /// still counts as determined.
 const RELATIVE_RANK_LIMIT: f64 = 1e-12;
 
+/// One beam on the target.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Beam {
+    /// Index in the scan.
+    pub index: usize,
+    /// Bearing in the lidar's own frame (rad).
+    pub bearing_rad: f64,
+    pub face: Face,
+}
+
 /// The labelled beams of one placement: where the target stood and, per
-/// lidar, the bearing (rad, own frame) and face of every beam on the target.
+/// lidar, every beam on the target.
 #[derive(Debug, Clone, PartialEq)]
 pub struct BeamSet {
     /// The target pose (`world_from_target` in the simulator).
     pub positioning_from_target: Isometry3<f64>,
-    pub positioning: Vec<(f64, Face)>,
-    pub acquisition: Vec<(f64, Face)>,
+    pub positioning: Vec<Beam>,
+    pub acquisition: Vec<Beam>,
 }
 
 impl BeamSet {
@@ -43,11 +53,17 @@ impl BeamSet {
         acquisition_model: &SensorModel,
         acquisition: &[Option<Role>],
     ) -> BeamSet {
-        let beams = |model: &SensorModel, labels: &[Option<Role>]| -> Vec<(f64, Face)> {
+        let beams = |model: &SensorModel, labels: &[Option<Role>]| -> Vec<Beam> {
             labels
                 .iter()
                 .enumerate()
-                .filter_map(|(i, l)| Some((model.bearing_rad(i), face_of(*l.as_ref()?))))
+                .filter_map(|(index, l)| {
+                    Some(Beam {
+                        index,
+                        bearing_rad: model.bearing_rad(index),
+                        face: face_of(*l.as_ref()?),
+                    })
+                })
                 .collect()
         };
         BeamSet {
@@ -123,21 +139,20 @@ pub fn labelled_beams(sim: &Simulation, capture: &SimCapture) -> BeamSet {
     )
 }
 
-/// The bound for placements `beams` around the extrinsic
-/// `positioning_from_acquisition` (the truth), each beam's mean over
-/// `frames` frames with per-frame noise `sigma_m = [positioning,
-/// acquisition]` (m). The free parameters are those of the refinement in
-/// `mode` (`refine::free_slots`), the target shape free when `shape`. The
-/// Fisher information is `JᵀJ` of the normalised range residuals at the true
-/// state with the noise-free ranges; its inverse's extrinsic block is the bound.
-pub fn bound_from_beams(
+/// Measured mean range and frame count of a beam, if it is to be used.
+type Measured<'a> = &'a dyn Fn(usize, SensorRole, usize) -> Option<(f64, u32)>;
+
+/// The refinement's problem at the true state over the beams: noise-free
+/// ranges (or `measured` ones) and `sigma / sqrt(frames)` per beam.
+fn problem_at_truth(
     positioning_from_acquisition: &Isometry3<f64>,
     beams: &[BeamSet],
     sigma_m: [f64; 2],
     frames: usize,
     mode: RefineMode,
     shape: bool,
-) -> Result<CramerRao> {
+    measured: Option<Measured>,
+) -> Result<(Problem, State)> {
     if beams.is_empty() || frames == 0 {
         return Err(Error::InvalidInput(
             "the Cramér–Rao bound needs a placement and a frame".into(),
@@ -149,7 +164,6 @@ pub fn bound_from_beams(
         )));
     }
     let normals = TargetShape::default().normals();
-    let scale = 1.0 / (frames as f64).sqrt();
     let mut observations = Vec::new();
     for (j, set) in beams.iter().enumerate() {
         for (sensor, list, pose, sigma) in [
@@ -166,24 +180,32 @@ pub fn bound_from_beams(
                 sigma_m[1],
             ),
         ] {
-            for &(bearing_rad, face) in list {
-                let range = predicted_range(
+            for beam in list {
+                let exact = predicted_range(
                     &pose,
                     &set.positioning_from_target,
                     &normals,
-                    face,
-                    bearing_rad,
-                );
-                let Some(range_m) = range.filter(|r| r.is_finite() && *r > 0.0) else {
-                    continue;
+                    beam.face,
+                    beam.bearing_rad,
+                )
+                .filter(|r| r.is_finite() && *r > 0.0);
+                let (range_m, samples) = match measured {
+                    None => match exact {
+                        Some(r) => (r, frames as u32),
+                        None => continue,
+                    },
+                    Some(f) => match (exact, f(j, sensor, beam.index)) {
+                        (Some(_), Some(m)) => m,
+                        _ => continue,
+                    },
                 };
                 observations.push(Observation {
                     placement: j,
                     sensor,
-                    face,
-                    bearing_rad,
+                    face: beam.face,
+                    bearing_rad: beam.bearing_rad,
                     range_m,
-                    sigma_m: sigma * scale,
+                    sigma_m: sigma / f64::from(samples.max(1)).sqrt(),
                 });
             }
         }
@@ -201,36 +223,73 @@ pub fn bound_from_beams(
         free: free_slots(mode, beams.len(), shape),
         loss_scale: 3.0,
     };
-    let information = problem
-        .normal_equations(&state, false, f64::INFINITY)
-        .h;
+    Ok((problem, state))
+}
+
+/// The inverse of the information, refused when some direction is not determined.
+fn invert(
+    information: &DMatrix<f64>,
+    placements: usize,
+    mode: RefineMode,
+    shape: bool,
+) -> Result<DMatrix<f64>> {
     // A direction with (relatively) no information is not determined: its
     // finite-difference round-off would otherwise pass for a huge bound.
     let eigenvalues = information.clone().symmetric_eigenvalues();
     let max_eig = eigenvalues.iter().copied().fold(0.0, f64::max);
     let min_eig = eigenvalues.iter().copied().fold(f64::INFINITY, f64::min);
-    let inverse = (min_eig > RELATIVE_RANK_LIMIT * max_eig)
+    (min_eig > RELATIVE_RANK_LIMIT * max_eig)
         .then(|| information.clone().try_inverse())
         .flatten()
         .filter(|m| m.iter().all(|v| v.is_finite()))
         .ok_or_else(|| {
             Error::Rejected(format!(
-                "the Fisher information is singular: {} placement(s) do not determine every free parameter in {mode:?} mode{}",
-                beams.len(),
+                "the Fisher information is singular: {placements} placement(s) do not determine every free parameter in {mode:?} mode{}",
                 if shape { " with the target shape free" } else { "" }
             ))
-        })?;
-    let mut covariance = Matrix6::zeros();
-    let mut estimated = [false; 6];
-    let cols: Vec<(usize, usize)> = problem
-        .free
-        .iter()
+        })
+}
+
+/// `(column, axis)` of the free extrinsic axes.
+fn extrinsic_columns(free: &[Slot]) -> Vec<(usize, usize)> {
+    free.iter()
         .enumerate()
         .filter_map(|(k, s)| match s {
             Slot::Extrinsic(i) => Some((k, *i)),
             _ => None,
         })
-        .collect();
+        .collect()
+}
+
+/// The bound for placements `beams` around the extrinsic
+/// `positioning_from_acquisition` (the truth), each beam's mean over
+/// `frames` frames with per-frame noise `sigma_m = [positioning,
+/// acquisition]` (m). The free parameters are those of the refinement in
+/// `mode` (`refine::free_slots`), the target shape free when `shape`. The
+/// Fisher information is `JᵀJ` of the normalised range residuals at the true
+/// state with the noise-free ranges; its inverse's extrinsic block is the bound.
+pub fn bound_from_beams(
+    positioning_from_acquisition: &Isometry3<f64>,
+    beams: &[BeamSet],
+    sigma_m: [f64; 2],
+    frames: usize,
+    mode: RefineMode,
+    shape: bool,
+) -> Result<CramerRao> {
+    let (problem, state) = problem_at_truth(
+        positioning_from_acquisition,
+        beams,
+        sigma_m,
+        frames,
+        mode,
+        shape,
+        None,
+    )?;
+    let information = problem.normal_equations(&state, false, f64::INFINITY).h;
+    let inverse = invert(&information, beams.len(), mode, shape)?;
+    let mut covariance = Matrix6::zeros();
+    let mut estimated = [false; 6];
+    let cols = extrinsic_columns(&problem.free);
     for &(k, i) in &cols {
         estimated[i] = true;
         for &(l, m) in &cols {
@@ -247,6 +306,60 @@ pub fn bound_from_beams(
         observations: problem.observations.len(),
         placements: beams.len(),
     })
+}
+
+/// The error of the efficient estimator on a noisy simulation: one
+/// Gauss–Newton step from the true state over the truth-labelled beams'
+/// measured means (each beam's mean over its valid frames), with the known
+/// noise. It is linear in the noise, so its covariance is the bound itself
+/// (`cramer_rao_bound`): paired with an estimator's error on the same run it
+/// is a control variate that takes most of the sampling noise out of a
+/// Monte-Carlo RMSE / bound ratio. `[x, y, z, roll, pitch, yaw]`, zero for held axes.
+pub fn efficient_error(sim: &Simulation, mode: RefineMode, shape: bool) -> Result<[f64; 6]> {
+    let beams: Vec<BeamSet> = sim
+        .captures
+        .iter()
+        .map(|c| labelled_beams(sim, c))
+        .collect();
+    let averaged: Vec<[AveragedScan; 2]> = sim
+        .captures
+        .iter()
+        .map(|c| {
+            [
+                AveragedScan::from_scan(&c.capture.positioning),
+                AveragedScan::from_scan(&c.capture.acquisition),
+            ]
+        })
+        .collect();
+    let measured = |j: usize, sensor: SensorRole, beam: usize| -> Option<(f64, u32)> {
+        let scan = &averaged[j][usize::from(sensor == SensorRole::Acquisition)];
+        let r = *scan.mean_ranges_m.get(beam)?;
+        r.is_finite().then(|| (r, scan.samples[beam]))
+    };
+    let frames = sim
+        .captures
+        .first()
+        .map_or(1, |c| c.capture.positioning.frames.len());
+    let (problem, state) = problem_at_truth(
+        &sim.positioning_from_acquisition,
+        &beams,
+        [
+            effective_sigma_m(&sim.positioning),
+            effective_sigma_m(&sim.acquisition),
+        ],
+        frames,
+        mode,
+        shape,
+        Some(&measured),
+    )?;
+    let normal = problem.normal_equations(&state, false, f64::INFINITY);
+    let inverse = invert(&normal.h, beams.len(), mode, shape)?;
+    let step = -(inverse * normal.g);
+    let mut error = [0.0; 6];
+    for (k, i) in extrinsic_columns(&problem.free) {
+        error[i] = step[k];
+    }
+    Ok(error)
 }
 
 /// The Cramér–Rao bound of a simulation's extrinsic: every labelled beam of
@@ -310,7 +423,11 @@ mod tests {
                     frame.bearing_rad(i),
                 )
                 .unwrap();
-                assert!((r - frame.ranges_m[i]).abs() < 1e-9, "{r} vs {}", frame.ranges_m[i]);
+                assert!(
+                    (r - frame.ranges_m[i]).abs() < 1e-9,
+                    "{r} vs {}",
+                    frame.ranges_m[i]
+                );
             }
         }
     }

@@ -5,8 +5,13 @@
 //! `positioning_from_acquisition`. Each placement of the corner target is one
 //! static capture: every beam is cast once noise-free (which also gives its
 //! truth label), then each frame adds Gaussian range noise and 1 mm rounding.
+//! Placements are level (on the floor) or, with `SimConfig::tilted`, tilted
+//! about two axes and propped clear of the floor, for the 6-DoF solve.
+//! `cramer_rao_bound` gives the bound of the joint refinement for a
+//! simulation; `monte_carlo` runs the refinement against it.
 
 mod cramer_rao;
+pub mod monte_carlo;
 mod placement;
 mod raycast;
 mod rig;
@@ -22,7 +27,8 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
 pub use cramer_rao::{
-    bound_from_beams, cramer_rao_bound, effective_sigma_m, labelled_beams, BeamSet, CramerRao,
+    bound_from_beams, cramer_rao_bound, effective_sigma_m, efficient_error, labelled_beams, Beam,
+    BeamSet, CramerRao,
 };
 pub use placement::{
     fewest_ordered_beams, label_target, labelled_scan, labels_in_order, paper_placements, propped,

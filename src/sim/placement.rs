@@ -95,6 +95,29 @@ impl TargetPlacement {
         }
     }
 
+    /// The placement whose `world_from_target` is `pose` (exact for poses
+    /// of the form `[x, y, z, roll, pitch, yaw]` this type produces; the
+    /// height is measured from the level board top and may come out negative
+    /// for a pose below it, which `validate` refuses).
+    pub fn from_world_from_target(pose: &Isometry3<f64>) -> Self {
+        let v = pose.translation.vector;
+        let (roll, pitch, yaw) = pose.rotation.euler_angles();
+        let bearing_rad = v.y.atan2(v.x);
+        let wrap = |a: f64| {
+            (a + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI
+        };
+        // Round-off of a level pose stays level.
+        let snap = |a: f64| if a.abs() < 1e-12 { 0.0 } else { a };
+        TargetPlacement {
+            distance_m: v.x.hypot(v.y),
+            bearing_rad,
+            yaw_offset_rad: wrap(yaw - bearing_rad - 0.75 * std::f64::consts::PI),
+            tilt_roll_rad: snap(roll),
+            tilt_pitch_rad: snap(pitch),
+            height_m: snap(v.z - board_top_z_m()),
+        }
+    }
+
     /// Whether the target is tilted (some face neither vertical nor horizontal).
     pub fn is_tilted(&self) -> bool {
         self.tilt_roll_rad != 0.0 || self.tilt_pitch_rad != 0.0
@@ -294,7 +317,10 @@ pub fn label_target(
 /// The fewest beams of any role when both lidars' labels form one unbroken
 /// run per role in the expected order (`[H_B, H_A]`, `[L_B, L_C, L_A]`);
 /// `None` when they do not.
-pub fn fewest_ordered_beams(positioning: &[Option<Role>], acquisition: &[Option<Role>]) -> Option<usize> {
+pub fn fewest_ordered_beams(
+    positioning: &[Option<Role>],
+    acquisition: &[Option<Role>],
+) -> Option<usize> {
     let ordered = labels_in_order(positioning, &[Role::HB, Role::HA])
         && labels_in_order(acquisition, &[Role::LB, Role::LC, Role::LA]);
     ordered.then(|| {

@@ -12,8 +12,8 @@ use crate::assign::{Assignment, BearingWindow, Role};
 use crate::geometry::{isometry_from_matrix, matrix_from_isometry, Pose};
 use crate::io::capture_dir::ASSIGNMENT_FILE;
 use crate::io::{write_assignment, write_atomic, write_rough_pose};
-use crate::scan::SensorRole;
 use crate::scan::json::write_scan_json;
+use crate::scan::SensorRole;
 use crate::{Error, Result};
 
 #[derive(Serialize, Deserialize)]

@@ -14,7 +14,10 @@ pub use combine::{combine_placements, CombinedPose};
 pub use compensation::{compensation, rotation_between_frames, ZPolicy};
 pub use coplanarity::{coplanarity, Coplanarity};
 pub use positioning_frame::{positioning_target, PositioningTarget};
-pub use residuals::{face_residuals, histogram, points_in_positioning, residual_range_m, FaceResiduals, Histogram, IdealFaces};
+pub use residuals::{
+    face_residuals, histogram, points_in_positioning, residual_range_m, FaceResiduals, Histogram,
+    IdealFaces,
+};
 
 use nalgebra::{Isometry3, Point2, Point3, Unit, Vector3};
 

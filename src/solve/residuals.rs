@@ -32,7 +32,13 @@ impl FaceResiduals {
                 v.iter().map(|d| d.abs()).sum::<f64>() / v.len() as f64
             }
         };
-        let all: Vec<f64> = self.a.iter().chain(&self.b).chain(&self.c).copied().collect();
+        let all: Vec<f64> = self
+            .a
+            .iter()
+            .chain(&self.b)
+            .chain(&self.c)
+            .copied()
+            .collect();
         [mean(&self.a), mean(&self.b), mean(&self.c), mean(&all)]
     }
 }
@@ -52,7 +58,8 @@ impl IdealFaces {
         target: &PositioningTarget,
         vertex_in_acquisition: &Point3<f64>,
     ) -> IdealFaces {
-        let (planes, corner) = ideal_planes(positioning_from_acquisition, target, vertex_in_acquisition);
+        let (planes, corner) =
+            ideal_planes(positioning_from_acquisition, target, vertex_in_acquisition);
         IdealFaces { planes, corner }
     }
 
@@ -147,7 +154,11 @@ impl Histogram {
 /// A histogram of `values` with `bins` bins over `[lo, hi)`.
 pub fn histogram(values: &[f64], lo: f64, hi: f64, bins: usize) -> Histogram {
     let bins = bins.max(1);
-    let width = if hi > lo { (hi - lo) / bins as f64 } else { 1.0 };
+    let width = if hi > lo {
+        (hi - lo) / bins as f64
+    } else {
+        1.0
+    };
     let mut counts = vec![0; bins];
     let mut outside = 0;
     for v in values {

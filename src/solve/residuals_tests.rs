@@ -3,7 +3,12 @@ use crate::pipeline::{solve_capture, PipelineSettings};
 use crate::sim::{simulate, SimConfig};
 use crate::solve::coplanarity;
 
-fn solved(noise: bool) -> (crate::pipeline::PlacementAnalysis, crate::solve::PlacementSolution) {
+fn solved(
+    noise: bool,
+) -> (
+    crate::pipeline::PlacementAnalysis,
+    crate::solve::PlacementSolution,
+) {
     let config = SimConfig {
         frames: 3,
         placements: 1,
@@ -12,7 +17,8 @@ fn solved(noise: bool) -> (crate::pipeline::PlacementAnalysis, crate::solve::Pla
     };
     let sim = simulate(&config).unwrap();
     let mut settings = PipelineSettings::default();
-    settings.solve.z = crate::solve::ZPolicy::Measured(sim.positioning_from_acquisition.translation.vector.z);
+    settings.solve.z =
+        crate::solve::ZPolicy::Measured(sim.positioning_from_acquisition.translation.vector.z);
     solve_capture(&sim.captures[0].capture, None, &sim.rough, &settings).unwrap()
 }
 
@@ -21,20 +27,41 @@ fn mean_absolute_residuals_are_f_cop() {
     let (analysis, s) = solved(true);
     let f = &analysis.face_points;
     let faces: [&[Point2<f64>]; 3] = [&f.l_a, &f.l_b, &f.l_c];
-    for (transform, expected) in [(s.rough, s.f_cop_before), (s.positioning_from_acquisition, s.f_cop_after)] {
-        let r = face_residuals(faces, &transform, &s.positioning_target, &s.vertex_in_acquisition);
+    for (transform, expected) in [
+        (s.rough, s.f_cop_before),
+        (s.positioning_from_acquisition, s.f_cop_after),
+    ] {
+        let r = face_residuals(
+            faces,
+            &transform,
+            &s.positioning_target,
+            &s.vertex_in_acquisition,
+        );
         assert_eq!(r.a.len(), f.l_a.len());
         assert_eq!(r.c.len(), f.l_c.len());
         let m = r.mean_abs();
-        let c = coplanarity(faces, &transform, &s.positioning_target, &s.vertex_in_acquisition);
+        let c = coplanarity(
+            faces,
+            &transform,
+            &s.positioning_target,
+            &s.vertex_in_acquisition,
+        );
         for (got, want) in m.iter().zip([c.a, c.b, c.c, c.all]) {
             assert!((got - want).abs() < 1e-12, "{m:?} vs {c:?}");
         }
         assert_eq!(expected, c);
     }
     // Signed: before calibration the points of some face lie on both sides or off to one.
-    let before = face_residuals(faces, &s.rough, &s.positioning_target, &s.vertex_in_acquisition);
-    assert!(before.a.iter().any(|d| d.abs() > 0.005), "the rough pose is visibly off");
+    let before = face_residuals(
+        faces,
+        &s.rough,
+        &s.positioning_target,
+        &s.vertex_in_acquisition,
+    );
+    assert!(
+        before.a.iter().any(|d| d.abs() > 0.005),
+        "the rough pose is visibly off"
+    );
 }
 
 #[test]
@@ -42,7 +69,12 @@ fn noise_free_points_lie_on_the_ideal_faces_after_calibration() {
     let (analysis, s) = solved(false);
     let f = &analysis.face_points;
     let faces: [&[Point2<f64>]; 3] = [&f.l_a, &f.l_b, &f.l_c];
-    let after = face_residuals(faces, &s.positioning_from_acquisition, &s.positioning_target, &s.vertex_in_acquisition);
+    let after = face_residuals(
+        faces,
+        &s.positioning_from_acquisition,
+        &s.positioning_target,
+        &s.vertex_in_acquisition,
+    );
     for face in after.faces() {
         assert!(face.iter().all(|d| d.abs() < 1e-6), "{face:?}");
     }
@@ -58,7 +90,7 @@ fn outlines_lie_on_their_faces_and_cover_the_points() {
     }
     let f = &analysis.face_points;
     let points = points_in_positioning([&f.l_a, &f.l_b, &f.l_c], &m);
-    for face in 0..3 {
+    for (face, face_points) in points.iter().enumerate() {
         let [e1, e2] = ideal.edges(face);
         assert!(e1.dot(&ideal.planes[face].normal).abs() < 1e-9);
         assert!(e2.dot(&ideal.planes[face].normal).abs() < 1e-9);
@@ -71,17 +103,20 @@ fn outlines_lie_on_their_faces_and_cover_the_points() {
                 .count()
         };
         assert_eq!(on_other(&e1) + on_other(&e2), 2, "face {face}");
-        let size = ideal.extent_m(face, &points[face]);
+        let size = ideal.extent_m(face, face_points);
         assert!(size > 0.2 && size < 2.0, "face {face}: {size}");
         let outline = ideal.outline(face, size);
         for q in outline {
             assert!(ideal.planes[face].signed_distance_m(&q).abs() < 1e-9);
         }
         // The points project inside the outline (within noise).
-        for p in &points[face] {
+        for p in face_points {
             let d = p - ideal.corner;
             let (u, v) = (d.dot(&e1), d.dot(&e2));
-            assert!(u > -0.05 && v > -0.05 && u <= size + 1e-9 && v <= size + 1e-9, "face {face}: {u} {v}");
+            assert!(
+                u > -0.05 && v > -0.05 && u <= size + 1e-9 && v <= size + 1e-9,
+                "face {face}: {u} {v}"
+            );
         }
     }
     // C is horizontal: its edges are horizontal, A's and B's shared edge vertical.

@@ -1,0 +1,88 @@
+//! Shared harness helpers for the GUI tests.
+#![allow(dead_code)]
+
+use std::path::{Path, PathBuf};
+
+use dual_lidar_calib::gui::{AppOptions, CalibApp, Command};
+use egui_kittest::kittest::Queryable;
+use egui_kittest::Harness;
+
+pub fn sample() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("sample_scans/paper")
+}
+
+pub fn options(captures: Vec<PathBuf>) -> AppOptions {
+    AppOptions {
+        captures,
+        rough: Some(sample().join("rough.json")),
+        solve: false,
+        restore: false,
+        config_dir: None,
+        show_frame_time: false,
+    }
+}
+
+pub type App = Option<CalibApp>;
+
+pub fn harness(options: AppOptions) -> Harness<'static, App> {
+    let mut h = Harness::builder()
+        .with_size([1280.0, 800.0])
+        .build_ui_state(
+            move |ui, app: &mut App| {
+                let app = app.get_or_insert_with(|| CalibApp::new(ui.ctx(), options.clone()));
+                app.frame_ui(ui);
+            },
+            None,
+        );
+    h.step();
+    h
+}
+
+pub fn app<'a>(h: &'a Harness<'static, App>) -> &'a CalibApp {
+    h.state().as_ref().expect("app created on the first frame")
+}
+
+pub fn push(h: &mut Harness<'static, App>, command: Command) {
+    h.state_mut().as_mut().expect("app").push(command);
+}
+
+/// Steps until every background job has answered (bounded).
+pub fn settle(h: &mut Harness<'static, App>) {
+    for _ in 0..2000 {
+        h.step();
+        if app(h).is_idle() {
+            h.step();
+            if app(h).is_idle() {
+                return;
+            }
+        }
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    panic!("background jobs did not finish in time");
+}
+
+pub fn loaded_sample() -> Harness<'static, App> {
+    let mut h = harness(options(vec![sample().join("placement_1")]));
+    settle(&mut h);
+    h
+}
+
+pub fn pose_diff(a: &nalgebra::Isometry3<f64>, b: &nalgebra::Isometry3<f64>) -> f64 {
+    (a.to_homogeneous() - b.to_homogeneous()).norm()
+}
+
+/// Presses a button by its label: a pointer click where it is on screen,
+/// the accessibility "click" action where it is scrolled out of view.
+pub fn click(h: &mut Harness<'static, App>, label: &str) {
+    h.get_by_label(label).scroll_to_me();
+    h.step();
+    let node = h.get_by_label(label);
+    let visible = h.ctx.content_rect().contains_rect(node.rect());
+    if visible {
+        node.click();
+    } else {
+        node.click_accesskit();
+    }
+    h.step();
+    h.step();
+}
