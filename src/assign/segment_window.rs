@@ -132,7 +132,7 @@ mod tests {
             let own: Vec<usize> = s.points(&pts).iter().map(|p| p.beam).collect();
             assert_eq!(selected, own);
             assert!(segment_in_window(s, &pts, &w));
-            assert!((w.max_rad - s.bearing_max_rad - 0.005).abs() < 1e-12);
+            assert!((w.max_rad - s.bearing_max_rad - 0.45 * 0.01).abs() < 1e-12);
         }
         let other = window_for_segment(&segments[0], &pts);
         assert!(!segment_in_window(&segments[1], &pts, &other));

@@ -8,7 +8,7 @@ use super::config::ConfigStore;
 use super::state::AppState;
 use super::worker::Worker;
 use super::{
-    assignment_panel, captures_panel, export, judge_panel, result_panel, rough_panel, scan_view,
+    assignment_panel, captures_panel, export, joint_panel, judge_panel, result_panel, rough_panel, scan_view,
     segment_panel,
 };
 use crate::assign::Role;
@@ -266,6 +266,10 @@ impl CalibApp {
                 egui::ScrollArea::vertical()
                     .id_salt("right")
                     .show(ui, |ui| {
+                        if joint_panel::has_joint(state) {
+                            joint_panel::joint_ui(ui, state, commands);
+                            ui.separator();
+                        }
                         assignment_panel::assignment_ui(ui, state, commands);
                         ui.separator();
                         result_panel::result_ui(ui, state, ui_state, commands);

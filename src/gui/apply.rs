@@ -27,6 +27,7 @@ impl CalibApp {
                 if self.state.selected == Some(id) {
                     self.state.selected = self.state.captures.first().map(|c| c.id);
                 }
+                self.refresh_joint();
             }
             Command::SelectCapture(id) => self.state.selected = Some(id),
             Command::LoadRoughFile(path) => {
@@ -139,6 +140,18 @@ impl CalibApp {
                 for id in solved {
                     self.solve(id);
                 }
+            }
+            Command::SetUseInSolve(id, used) => {
+                if let Some(c) = self.state.capture_mut(id) {
+                    c.use_in_solve = used;
+                    let name = c.name.clone();
+                    self.state.info(if used {
+                        format!("{name}: used in the joint solve")
+                    } else {
+                        format!("{name}: left out of the joint solve and the export")
+                    });
+                }
+                self.refresh_joint();
             }
             Command::ExportResult(path) => self.export(path),
             Command::CopyMatrix | Command::CopyPose => match final_pose(&self.state) {

@@ -6,7 +6,7 @@ use super::command::{Command, DialogPurpose};
 use super::export::solved_outcomes;
 use super::worker::Reply;
 use crate::io::capture_dir::ASSIGNMENT_FILE;
-use crate::io::result_file::{result_file, write_result};
+use crate::io::result_file::{result_file, with_refinement, write_result};
 use crate::io::session::CaptureSource;
 use crate::io::write_assignment;
 use crate::pipeline::combine;
@@ -44,12 +44,26 @@ impl CalibApp {
         }
         let settings = self.state.pipeline_settings(None);
         let rough_file = self.state.rough_file.clone();
+        let joint = self.state.current_joint().cloned();
+        let excluded = self.state.excluded_numbers();
         self.ui.export_path = path.display().to_string();
         self.worker.run(move |_| {
-            let result = combine(outcomes).and_then(|calibration| {
-                let file = result_file(&calibration, &rough, rough_file.as_deref(), &settings);
-                write_result(&path, &file)
-            });
+            let result = match joint {
+                // The refined result: the calibration holds the used
+                // placements only, so `used` is all of them.
+                Some(j) => {
+                    let file =
+                        result_file(&j.calibration, &rough, rough_file.as_deref(), &settings);
+                    let used: Vec<usize> = (0..j.calibration.placements.len()).collect();
+                    let file =
+                        with_refinement(file, &j.calibration, &j.refinement, &used, &excluded);
+                    write_result(&path, &file)
+                }
+                None => combine(outcomes).and_then(|calibration| {
+                    let file = result_file(&calibration, &rough, rough_file.as_deref(), &settings);
+                    write_result(&path, &file)
+                }),
+            };
             Reply::Wrote {
                 what: "result",
                 result: result.map_err(|e| e.to_string()),

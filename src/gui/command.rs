@@ -59,6 +59,8 @@ pub enum Command {
     /// Force a closed-form root (`None`: the solver's choice) and solve again.
     ForceRoot(Option<usize>),
     SetZ(SessionZ),
+    /// Use a capture in the joint solve and the export, or leave it out.
+    SetUseInSolve(CaptureId, bool),
     ExportResult(PathBuf),
     CopyMatrix,
     CopyPose,

@@ -14,12 +14,11 @@ use crate::geometry::Pose;
 use crate::pipeline::PlacementOutcome;
 use crate::solve::{combine_placements, CombinedPose};
 
-/// The solved, up-to-date captures as the core's outcomes (for the result file).
+/// The used captures (solved, up to date, "use in solve") as the core's
+/// outcomes, in list order (for the joint solve and the result file).
 pub fn solved_outcomes(state: &AppState) -> Vec<PlacementOutcome> {
     state
-        .captures
-        .iter()
-        .filter(|c| !c.stale)
+        .used_captures()
         .filter_map(|c| {
             let s = c.solution()?;
             Some(PlacementOutcome {
@@ -31,17 +30,19 @@ pub fn solved_outcomes(state: &AppState) -> Vec<PlacementOutcome> {
         .collect()
 }
 
-/// The mean of the solved placements (the core's combination), with its spread.
-pub fn combined_pose(state: &AppState) -> Option<(Pose, CombinedPose, usize)> {
-    let poses: Vec<Isometry3<f64>> = state
-        .captures
-        .iter()
-        .filter(|c| !c.stale)
+fn used_poses(state: &AppState) -> Vec<Isometry3<f64>> {
+    state
+        .used_captures()
         .filter_map(|c| {
             c.solution()
                 .map(|s| s.solution.positioning_from_acquisition)
         })
-        .collect();
+        .collect()
+}
+
+/// The mean of the used placements (the core's combination), with its spread.
+pub fn combined_pose(state: &AppState) -> Option<(Pose, CombinedPose, usize)> {
+    let poses = used_poses(state);
     let combined = combine_placements(&poses)?;
     Some((
         Pose::from_isometry(&combined.positioning_from_acquisition),
@@ -50,18 +51,13 @@ pub fn combined_pose(state: &AppState) -> Option<(Pose, CombinedPose, usize)> {
     ))
 }
 
-/// The pose to export or copy: the one solved placement, or the mean of several.
+/// The pose to export or copy: the joint refinement's when it succeeded on
+/// the current inputs, else the one used placement or the mean of several.
 pub fn final_pose(state: &AppState) -> Option<Isometry3<f64>> {
-    let solved: Vec<Isometry3<f64>> = state
-        .captures
-        .iter()
-        .filter(|c| !c.stale)
-        .filter_map(|c| {
-            c.solution()
-                .map(|s| s.solution.positioning_from_acquisition)
-        })
-        .collect();
-    match solved.as_slice() {
+    if let Some(j) = state.current_joint() {
+        return Some(j.refinement.positioning_from_acquisition);
+    }
+    match used_poses(state).as_slice() {
         [] => None,
         [one] => Some(*one),
         many => combine_placements(many).map(|c| c.positioning_from_acquisition),

@@ -12,6 +12,8 @@ pub mod command;
 pub mod config;
 mod dialogs;
 mod export;
+mod joint;
+mod joint_panel;
 mod judge_panel;
 mod plot;
 mod replies;

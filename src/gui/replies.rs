@@ -72,7 +72,14 @@ impl CalibApp {
                 if let Some(c) = self.state.capture_mut(id) {
                     c.solved = Some(result);
                 }
+                self.refresh_joint();
             }
+            Reply::Refined {
+                generation,
+                inputs,
+                excluded,
+                result,
+            } => self.refined(generation, inputs, excluded, result),
             Reply::Rough { path, result } => match result {
                 Ok(rough) => {
                     self.state.rough = Some(rough);
@@ -183,6 +190,7 @@ impl CalibApp {
                     source: c.source.clone(),
                     assignment: (c.origin == AssignmentOrigin::Manual).then_some(c.draft),
                     forced_root: c.forced_root,
+                    excluded: !c.use_in_solve,
                 })
                 .collect(),
             rough: s.rough.map(|r| SessionRough {
@@ -206,8 +214,13 @@ impl CalibApp {
         self.state.unsaved_result = false;
         self.sync_rough_fields();
         self.sync_z_field();
+        self.state.joint = None;
         for c in session.captures {
+            let source = c.source.clone();
             self.load_capture(c.source, c.assignment, c.forced_root);
+            if let Some(entry) = self.state.captures.iter_mut().find(|e| e.source == source) {
+                entry.use_in_solve = !c.excluded;
+            }
         }
         if let Some(i) = session.selected {
             self.state.selected = self.state.captures.get(i).map(|c| c.id);

@@ -14,7 +14,8 @@ use crate::assign::{
 };
 use crate::io::capture_dir::LoadedCapture;
 use crate::io::session::{CaptureSource, SessionSettings};
-use crate::pipeline::PipelineSettings;
+use crate::pipeline::{Calibration, PipelineSettings};
+use crate::refine::Refinement;
 use crate::scan::SensorRole;
 use crate::solve::SolveSettings;
 
@@ -86,6 +87,8 @@ pub struct CaptureEntry {
     pub solve_when_ready: bool,
     /// Where the assignment was last saved.
     pub saved_assignment: Option<PathBuf>,
+    /// Used in the joint solve and the export ("use in solve").
+    pub use_in_solve: bool,
 }
 
 impl CaptureEntry {
@@ -114,6 +117,7 @@ impl CaptureEntry {
             solve_generation: 0,
             solve_when_ready: false,
             saved_assignment: None,
+            use_in_solve: true,
         }
     }
 
@@ -166,6 +170,24 @@ impl CaptureEntry {
     }
 }
 
+/// The joint refinement over the used placements, as the core returned it.
+#[derive(Debug, Clone)]
+pub struct JointResult {
+    /// The closed form over the used placements (their order), the seed.
+    pub calibration: Calibration,
+    pub refinement: Refinement,
+}
+
+/// The last joint refinement and what it was run on.
+#[derive(Debug, Clone)]
+pub struct Joint {
+    /// The used captures with their solve generation, in list order.
+    pub inputs: Vec<(CaptureId, u64)>,
+    /// 1-based list numbers of the captures left out.
+    pub excluded: Vec<usize>,
+    pub result: Result<Arc<JointResult>, String>,
+}
+
 /// A line for the status bar / message log.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Message {
@@ -188,6 +210,10 @@ pub struct AppState {
     pub last_export: Option<PathBuf>,
     pub next_id: CaptureId,
     pub dark: bool,
+    /// The last joint refinement (maybe out of date: see `current_joint`).
+    pub joint: Option<Joint>,
+    pub refining: bool,
+    pub refine_generation: u64,
 }
 
 impl Default for AppState {
@@ -204,6 +230,9 @@ impl Default for AppState {
             last_export: None,
             next_id: 1,
             dark: true,
+            joint: None,
+            refining: false,
+            refine_generation: 0,
         }
     }
 }
@@ -225,6 +254,38 @@ impl AppState {
     pub fn shown_mut(&mut self) -> Option<&mut CaptureEntry> {
         let id = self.selected?;
         self.capture_mut(id)
+    }
+
+    /// The captures the joint solve and the export use: solved, up to date
+    /// and "use in solve", in list order.
+    pub fn used_captures(&self) -> impl Iterator<Item = &CaptureEntry> {
+        self.captures
+            .iter()
+            .filter(|c| c.use_in_solve && !c.stale && c.solution().is_some())
+    }
+
+    /// What a joint refinement run now would use.
+    pub fn joint_inputs(&self) -> Vec<(CaptureId, u64)> {
+        self.used_captures()
+            .map(|c| (c.id, c.solve_generation))
+            .collect()
+    }
+
+    /// 1-based list numbers of the captures left out of the solve.
+    pub fn excluded_numbers(&self) -> Vec<usize> {
+        self.captures
+            .iter()
+            .enumerate()
+            .filter(|(_, c)| !c.use_in_solve)
+            .map(|(i, _)| i + 1)
+            .collect()
+    }
+
+    /// The joint refinement, if it succeeded on the current inputs.
+    pub fn current_joint(&self) -> Option<&Arc<JointResult>> {
+        let joint = self.joint.as_ref()?;
+        let current = joint.inputs == self.joint_inputs() && joint.excluded == self.excluded_numbers();
+        joint.result.as_ref().ok().filter(|_| current && !joint.inputs.is_empty())
     }
 
     pub fn solve_settings(&self) -> SolveSettings {

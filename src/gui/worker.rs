@@ -99,6 +99,13 @@ pub enum Reply {
         generation: u64,
         result: Result<Arc<Solved>, String>,
     },
+    /// The joint refinement over the used captures.
+    Refined {
+        generation: u64,
+        inputs: Vec<(CaptureId, u64)>,
+        excluded: Vec<usize>,
+        result: Result<Arc<super::state::JointResult>, String>,
+    },
     Rough {
         path: PathBuf,
         result: Result<Isometry3<f64>, String>,

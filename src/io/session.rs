@@ -116,6 +116,9 @@ pub struct SessionCapture {
     /// The closed-form root chosen by hand (0-based); `None` lets the solver choose.
     #[serde(default)]
     pub forced_root: Option<usize>,
+    /// Left out of the joint solve and the export ("use in solve" off).
+    #[serde(default)]
+    pub excluded: bool,
 }
 
 /// The rough pose (`positioning_from_acquisition`, m and rad).

@@ -40,6 +40,7 @@ fn full_session() -> Session {
                 },
                 assignment: Some(draft),
                 forced_root: Some(1),
+                excluded: true,
             },
             SessionCapture {
                 source: CaptureSource::Files {
@@ -48,6 +49,7 @@ fn full_session() -> Session {
                 },
                 assignment: None,
                 forced_root: None,
+                excluded: false,
             },
         ],
         rough: Some(SessionRough {
