@@ -42,7 +42,10 @@ fn bench_pipeline(c: &mut Criterion) {
             ) else {
                 return false;
             };
-            let capture = Capture { positioning, acquisition };
+            let capture = Capture {
+                positioning,
+                acquisition,
+            };
             solve_capture(&capture, None, &rough, &settings).is_ok()
         })
     });

@@ -7,8 +7,14 @@ use dual_lidar_calib::pipeline::PipelineSettings;
 use dual_lidar_calib::sim::SimConfig;
 
 fn main() -> anyhow::Result<()> {
-    let runs: usize = std::env::args().nth(1).and_then(|a| a.parse().ok()).unwrap_or(50);
-    let base = SimConfig { paper: false, ..SimConfig::paper() };
+    let runs: usize = std::env::args()
+        .nth(1)
+        .and_then(|a| a.parse().ok())
+        .unwrap_or(50);
+    let base = SimConfig {
+        paper: false,
+        ..SimConfig::paper()
+    };
     let report = monte_carlo(&base, runs, 1000, &PipelineSettings::default())?;
     println!(
         "Monte Carlo: {} random rigs, 1 placement, 20 frames, LMS111 σ 12 mm + URG-04LX σ 10 mm, room clutter",
@@ -35,7 +41,12 @@ fn main() -> anyhow::Result<()> {
             continue; // z is not observable; given as measured
         }
         let unit = if i < 3 { "mm" } else { "mrad" };
-        println!("| {name} | {:.2} {unit} | {:.2} {unit} | {:.3} |", a[i] * 1e3, t[i] * 1e3, a[i] / t[i]);
+        println!(
+            "| {name} | {:.2} {unit} | {:.2} {unit} | {:.3} |",
+            a[i] * 1e3,
+            t[i] * 1e3,
+            a[i] / t[i]
+        );
     }
     for frames in [1usize, 20] {
         println!();

@@ -16,7 +16,9 @@ use crate::Result;
 pub fn pose_error(estimate: &Isometry3<f64>, truth: &Isometry3<f64>) -> [f64; 6] {
     let e = crate::geometry::Pose::from_isometry(estimate);
     let t = crate::geometry::Pose::from_isometry(truth);
-    let wrap = |a: f64| (a + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI;
+    let wrap = |a: f64| {
+        (a + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI
+    };
     [
         e.xyz_m[0] - t.xyz_m[0],
         e.xyz_m[1] - t.xyz_m[1],
@@ -120,7 +122,12 @@ fn assignment_is_correct(sim: &SimCapture, auto: &crate::pipeline::PlacementAnal
 /// Runs `runs` independent single-placement simulations (seeds
 /// `first_seed..`), each solved automatically and with true labels. The
 /// height z is given as measured (truth) so that all six axes compare.
-pub fn monte_carlo(base: &SimConfig, runs: usize, first_seed: u64, settings: &PipelineSettings) -> Result<MonteCarloReport> {
+pub fn monte_carlo(
+    base: &SimConfig,
+    runs: usize,
+    first_seed: u64,
+    settings: &PipelineSettings,
+) -> Result<MonteCarloReport> {
     let mut report = MonteCarloReport {
         runs,
         auto_successes: 0,
@@ -148,8 +155,12 @@ pub fn monte_carlo(base: &SimConfig, runs: usize, first_seed: u64, settings: &Pi
                     report.auto_correct += 1;
                 }
                 if let Ok(labelled) = labelled {
-                    report.auto_errors.push(pose_error(&solution.positioning_from_acquisition, &truth));
-                    report.truth_errors.push(pose_error(&labelled.positioning_from_acquisition, &truth));
+                    report
+                        .auto_errors
+                        .push(pose_error(&solution.positioning_from_acquisition, &truth));
+                    report
+                        .truth_errors
+                        .push(pose_error(&labelled.positioning_from_acquisition, &truth));
                 }
             }
             Err(e) => report.failures.push(format!("seed {}: {e}", config.seed)),
@@ -186,10 +197,20 @@ pub fn paper_table1(frames: usize, seed: u64) -> Result<Vec<Table1Row>> {
     let mut runs: Vec<(String, crate::sim::TargetPlacement, Isometry3<f64>)> = placements
         .iter()
         .enumerate()
-        .map(|(i, p)| (format!("placement {}", i + 1), *p, perturbed(&truth, &paper_rough_error())))
+        .map(|(i, p)| {
+            (
+                format!("placement {}", i + 1),
+                *p,
+                perturbed(&truth, &paper_rough_error()),
+            )
+        })
         .collect();
     for (i, e) in other_roughs.iter().enumerate() {
-        runs.push((format!("placement 1, rough pose {}", i + 2), placements[0], perturbed(&truth, e)));
+        runs.push((
+            format!("placement 1, rough pose {}", i + 2),
+            placements[0],
+            perturbed(&truth, e),
+        ));
     }
     let settings = PipelineSettings::default();
     let mut rows = Vec::new();

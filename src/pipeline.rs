@@ -9,7 +9,9 @@ use nalgebra::Isometry3;
 use crate::assign::{auto_assign, AssignParams, Assignment, AutoAssignment, Role};
 use crate::scan::{AveragedScan, Capture, Scan, ScanPoint};
 use crate::segment::{segment_scan, Segment, SegmentParams};
-use crate::solve::{combine_placements, solve_placement, CombinedPose, FacePoints, PlacementSolution, SolveSettings};
+use crate::solve::{
+    combine_placements, solve_placement, CombinedPose, FacePoints, PlacementSolution, SolveSettings,
+};
 use crate::{Error, Result};
 
 /// Every setting of the pipeline.
@@ -118,7 +120,8 @@ pub fn analyse_capture(
             (auto.assignment, AssignmentSource::Auto, Some(auto))
         }
     };
-    let face_points = face_points_from_assignment(&positioning.points, &acquisition.points, &assignment);
+    let face_points =
+        face_points_from_assignment(&positioning.points, &acquisition.points, &assignment);
     Ok(PlacementAnalysis {
         positioning,
         acquisition,

@@ -21,13 +21,26 @@ fn solve(extra: &[&str]) -> (dual_lidar_calib::io::result_file::ResultFile, Stri
     let out = dir.path().join("result.json");
     let output = Command::new(BIN)
         .arg("solve")
-        .args([sample("placement_1"), sample("placement_2"), sample("placement_3")])
-        .args(["--rough", &sample("rough.json"), "--out", out.to_str().unwrap()])
+        .args([
+            sample("placement_1"),
+            sample("placement_2"),
+            sample("placement_3"),
+        ])
+        .args([
+            "--rough",
+            &sample("rough.json"),
+            "--out",
+            out.to_str().unwrap(),
+        ])
         .args(extra)
         .output()
         .unwrap();
     let stdout = String::from_utf8_lossy(&output.stdout).to_string();
-    assert!(output.status.success(), "{stdout}\n{}", String::from_utf8_lossy(&output.stderr));
+    assert!(
+        output.status.success(),
+        "{stdout}\n{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
     (read_result(&out).unwrap(), stdout)
 }
 
@@ -55,11 +68,18 @@ fn refined_result_is_close_to_truth_and_reports_sigma() {
     assert_eq!(refinement.held, vec!["z".to_string()]);
     assert_eq!(refinement.placements.len(), 3);
     assert!(refinement.converged);
-    assert!((refinement.residual_scale - 1.0).abs() < 0.2, "{}", refinement.residual_scale);
+    assert!(
+        (refinement.residual_scale - 1.0).abs() < 0.2,
+        "{}",
+        refinement.residual_scale
+    );
     let (a, b, _) = refinement.strongest_correlation.unwrap();
     assert_eq!((a.as_str(), b.as_str()), ("x", "pitch"));
     assert_eq!(result.placements.len(), 3);
-    assert!(result.placements.iter().all(|p| p.roots.len() == 2 && p.roots[p.chosen_root].chosen));
+    assert!(result
+        .placements
+        .iter()
+        .all(|p| p.roots.len() == 2 && p.roots[p.chosen_root].chosen));
     assert!(stdout.contains("1-sigma"), "{stdout}");
 }
 
@@ -84,11 +104,25 @@ fn tilted_placements_solve_all_six_axes() {
     let dir = tempfile::tempdir().unwrap();
     let sim = dir.path().join("tilted");
     let status = Command::new(BIN)
-        .args(["simulate", "--tilted", "--placements", "3", "--frames", "20", "--seed", "3", "--out"])
+        .args([
+            "simulate",
+            "--tilted",
+            "--placements",
+            "3",
+            "--frames",
+            "20",
+            "--seed",
+            "3",
+            "--out",
+        ])
         .arg(&sim)
         .output()
         .unwrap();
-    assert!(status.status.success(), "{}", String::from_utf8_lossy(&status.stderr));
+    assert!(
+        status.status.success(),
+        "{}",
+        String::from_utf8_lossy(&status.stderr)
+    );
     let out = dir.path().join("result.json");
     let output = Command::new(BIN)
         .arg("solve")
@@ -100,7 +134,11 @@ fn tilted_placements_solve_all_six_axes() {
         .args(["--mode", "6dof"])
         .output()
         .unwrap();
-    assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
     let result = read_result(&out).unwrap();
     let truth = dual_lidar_calib::sim::read_truth(&sim.join("truth.json")).unwrap();
     assert_eq!(result.z_source, "estimated");
@@ -108,10 +146,30 @@ fn tilted_placements_solve_all_six_axes() {
     assert!(r.held.is_empty(), "{:?}", r.held);
     let s = result.sigma.unwrap();
     let sigma = [s.x, s.y, s.z, s.roll, s.pitch, s.yaw].map(|v| v.unwrap());
-    let est = [result.xyz[0], result.xyz[1], result.xyz[2], result.rpy[0], result.rpy[1], result.rpy[2]];
-    let tru = [truth.xyz[0], truth.xyz[1], truth.xyz[2], truth.rpy[0], truth.rpy[1], truth.rpy[2]];
+    let est = [
+        result.xyz[0],
+        result.xyz[1],
+        result.xyz[2],
+        result.rpy[0],
+        result.rpy[1],
+        result.rpy[2],
+    ];
+    let tru = [
+        truth.xyz[0],
+        truth.xyz[1],
+        truth.xyz[2],
+        truth.rpy[0],
+        truth.rpy[1],
+        truth.rpy[2],
+    ];
     for i in 0..6 {
-        assert!((est[i] - tru[i]).abs() < 5.0 * sigma[i], "axis {i}: {} vs {} (σ {})", est[i], tru[i], sigma[i]);
+        assert!(
+            (est[i] - tru[i]).abs() < 5.0 * sigma[i],
+            "axis {i}: {} vs {} (σ {})",
+            est[i],
+            tru[i],
+            sigma[i]
+        );
     }
     assert!(result.f_cop_m.after.all < 0.2 * result.f_cop_m.before.all);
 }

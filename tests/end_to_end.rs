@@ -26,7 +26,10 @@ fn noise_free(seed: u64, paper: bool) -> SimConfig {
 
 fn assert_exact(err: [f64; 6], what: &str) {
     for (i, e) in err.iter().enumerate() {
-        assert!(e.abs() < 1e-6, "{what}: axis {i} off by {e:e} (all: {err:?})");
+        assert!(
+            e.abs() < 1e-6,
+            "{what}: axis {i} off by {e:e} (all: {err:?})"
+        );
     }
 }
 
@@ -37,9 +40,20 @@ fn noise_free_paper_rig_is_recovered_exactly() {
     let settings = settings_with_true_z(truth.translation.vector.z);
     for capture in &sim.captures {
         let (_, solution) = solve_capture(&capture.capture, None, &sim.rough, &settings).unwrap();
-        assert_exact(pose_error(&solution.positioning_from_acquisition, &truth), "auto");
-        assert!(solution.f_cop_after.all < 1e-6, "{:?}", solution.f_cop_after);
-        assert!(solution.f_cop_before.all > 1e-3, "{:?}", solution.f_cop_before);
+        assert_exact(
+            pose_error(&solution.positioning_from_acquisition, &truth),
+            "auto",
+        );
+        assert!(
+            solution.f_cop_after.all < 1e-6,
+            "{:?}",
+            solution.f_cop_after
+        );
+        assert!(
+            solution.f_cop_before.all > 1e-3,
+            "{:?}",
+            solution.f_cop_before
+        );
     }
 }
 
@@ -80,7 +94,11 @@ fn assert_auto_close_to_true_labels(paper: bool, first_seed: u64) {
         report.runs,
         report.failures
     );
-    assert!(report.auto_correct * 100 >= report.runs * 98, "correct {}", report.auto_correct);
+    assert!(
+        report.auto_correct * 100 >= report.runs * 98,
+        "correct {}",
+        report.auto_correct
+    );
     let auto = report.auto_rmse();
     let truth = report.truth_rmse();
     // x, y, roll, pitch, yaw (z is given as measured here).
@@ -127,9 +145,14 @@ fn noise_free_refinement_stays_exact() {
         .iter()
         .map(|a| solve_placement(&a.face_points, &sim.rough, &settings.solve).unwrap())
         .collect();
-    let seed = combine_placements(&solutions.iter().map(|s| s.positioning_from_acquisition).collect::<Vec<_>>())
-        .unwrap()
-        .positioning_from_acquisition;
+    let seed = combine_placements(
+        &solutions
+            .iter()
+            .map(|s| s.positioning_from_acquisition)
+            .collect::<Vec<_>>(),
+    )
+    .unwrap()
+    .positioning_from_acquisition;
     let r = refine(
         &analyses.iter().collect::<Vec<_>>(),
         &solutions.iter().collect::<Vec<_>>(),
@@ -141,7 +164,10 @@ fn noise_free_refinement_stays_exact() {
         },
     )
     .unwrap();
-    assert_exact(pose_error(&r.positioning_from_acquisition, &truth), "refined");
+    assert_exact(
+        pose_error(&r.positioning_from_acquisition, &truth),
+        "refined",
+    );
     assert_eq!(r.estimated, [true, true, false, true, true, true]);
     assert!(r.sigma[2].is_none());
     assert!(r.report.converged);

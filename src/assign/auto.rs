@@ -126,19 +126,31 @@ pub fn auto_assign(
         )));
     };
     let corner = &corners[ci];
-    let best_ids = [corner.a, corner.b, pieces[ia].id, pieces[ib].id, pieces[ic].id];
+    let best_ids = [
+        corner.a,
+        corner.b,
+        pieces[ia].id,
+        pieces[ib].id,
+        pieces[ic].id,
+    ];
     let runner_up_score = scored
         .iter()
         .skip(1)
         .find(|(_, c, k)| {
-            let ids = [corners[*c].a, corners[*c].b, pieces[k[0]].id, pieces[k[1]].id, pieces[k[2]].id];
+            let ids = [
+                corners[*c].a,
+                corners[*c].b,
+                pieces[k[0]].id,
+                pieces[k[1]].id,
+                pieces[k[2]].id,
+            ];
             ids != best_ids
         })
         .map(|(s, _, _)| *s);
     let seg = |segments: &[Segment], id: usize| segments.iter().find(|s| s.id == id).copied();
     let window = |segments: &[Segment], points: &[ScanPoint], id: usize| -> Result<BearingWindow> {
-        let s = seg(segments, id)
-            .ok_or_else(|| Error::Assignment(format!("segment {id} vanished")))?;
+        let s =
+            seg(segments, id).ok_or_else(|| Error::Assignment(format!("segment {id} vanished")))?;
         Ok(window_for_segment(&s, points))
     };
     let assignment = Assignment {
@@ -191,7 +203,11 @@ fn find_corners(
             }
             let plane = |s: &Segment| {
                 let n = s.fit.line.normal();
-                let n = if n.dot(&s.fit.line.point.coords) > 0.0 { -n } else { n };
+                let n = if n.dot(&s.fit.line.point.coords) > 0.0 {
+                    -n
+                } else {
+                    n
+                };
                 let n3 = Unit::new_normalize(Vector3::new(n.x, n.y, 0.0));
                 (n3, n.dot(&s.fit.line.point.coords))
             };
@@ -226,14 +242,20 @@ fn piece(s: &Segment, points: &[ScanPoint], rough: &Isometry3<f64>) -> Piece {
 }
 
 /// Consistent `(L_A, L_B, L_C)` index triples into `pieces`, with scores.
-fn score_triples(corner: &Corner, pieces: &[Piece], params: &AssignParams) -> Vec<([usize; 3], f64)> {
+fn score_triples(
+    corner: &Corner,
+    pieces: &[Piece],
+    params: &AssignParams,
+) -> Vec<([usize; 3], f64)> {
     let distance = |face: usize, p: &Point3<f64>| {
         corner.plane_normals[face].dot(&p.coords) - corner.plane_offsets[face]
     };
     let tol = params.plane_tolerance_m;
     // Misfit of a piece on a vertical face: worst end distance.
     let on_face = |face: usize, piece: &Piece| {
-        let d = distance(face, &piece.ends[0]).abs().max(distance(face, &piece.ends[1]).abs());
+        let d = distance(face, &piece.ends[0])
+            .abs()
+            .max(distance(face, &piece.ends[1]).abs());
         (d < tol).then_some(d)
     };
     let mut out = Vec::new();
@@ -243,13 +265,23 @@ fn score_triples(corner: &Corner, pieces: &[Piece], params: &AssignParams) -> Ve
             continue;
         }
         // In front of both walls.
-        if c.ends.iter().any(|e| distance(0, e) < -tol || distance(1, e) < -tol) {
+        if c.ends
+            .iter()
+            .any(|e| distance(0, e) < -tol || distance(1, e) < -tol)
+        {
             continue;
         }
         // The end of C nearer each wall must reach it.
         let reach = |face: usize| {
             let d = distance(face, &c.ends[0]).min(distance(face, &c.ends[1]));
-            (d < params.corner_gap_m + tol).then_some((d.max(0.0), if distance(face, &c.ends[0]) < distance(face, &c.ends[1]) { c.ends[0] } else { c.ends[1] }))
+            (d < params.corner_gap_m + tol).then_some((
+                d.max(0.0),
+                if distance(face, &c.ends[0]) < distance(face, &c.ends[1]) {
+                    c.ends[0]
+                } else {
+                    c.ends[1]
+                },
+            ))
         };
         let (Some((reach_a, end_a)), Some((reach_b, end_b))) = (reach(0), reach(1)) else {
             continue;
@@ -259,7 +291,11 @@ fn score_triples(corner: &Corner, pieces: &[Piece], params: &AssignParams) -> Ve
                 continue;
             }
             let Some(da) = on_face(0, a) else { continue };
-            let gap_a = a.ends.iter().map(|e| (e - end_a).norm()).fold(f64::INFINITY, f64::min);
+            let gap_a = a
+                .ends
+                .iter()
+                .map(|e| (e - end_a).norm())
+                .fold(f64::INFINITY, f64::min);
             if gap_a > params.corner_gap_m + tol {
                 continue;
             }
@@ -268,7 +304,11 @@ fn score_triples(corner: &Corner, pieces: &[Piece], params: &AssignParams) -> Ve
                     continue;
                 }
                 let Some(db) = on_face(1, b) else { continue };
-                let gap_b = b.ends.iter().map(|e| (e - end_b).norm()).fold(f64::INFINITY, f64::min);
+                let gap_b = b
+                    .ends
+                    .iter()
+                    .map(|e| (e - end_b).norm())
+                    .fold(f64::INFINITY, f64::min);
                 if gap_b > params.corner_gap_m + tol {
                     continue;
                 }

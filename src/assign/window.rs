@@ -67,7 +67,9 @@ pub struct BearingWindow {
 impl BearingWindow {
     pub fn new(min_rad: f64, max_rad: f64) -> Result<Self, String> {
         if !(min_rad.is_finite() && max_rad.is_finite()) {
-            return Err(format!("bearing window [{min_rad}, {max_rad}] is not finite"));
+            return Err(format!(
+                "bearing window [{min_rad}, {max_rad}] is not finite"
+            ));
         }
         if min_rad >= max_rad {
             return Err(format!(
@@ -87,7 +89,10 @@ impl BearingWindow {
 
     /// The points whose bearing lies in the window.
     pub fn select<'a>(&self, points: &'a [ScanPoint]) -> Vec<&'a ScanPoint> {
-        points.iter().filter(|p| self.contains(p.bearing_rad)).collect()
+        points
+            .iter()
+            .filter(|p| self.contains(p.bearing_rad))
+            .collect()
     }
 }
 

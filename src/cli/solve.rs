@@ -4,19 +4,22 @@
 use std::path::PathBuf;
 
 use anyhow::Context;
+use dual_lidar_calib::advise::{next_placement, AdviceSetup};
 use dual_lidar_calib::geometry::Pose;
-use dual_lidar_calib::io::result_file::{result_file, result_file_full, with_refinement, write_result, ResultFile};
+use dual_lidar_calib::io::result_file::{
+    result_file, result_file_full, with_refinement, write_result, ResultFile,
+};
 use dual_lidar_calib::io::{load_capture_dir, read_rough_pose};
 use dual_lidar_calib::pipeline::{
-    analyse_capture, combine, solve_capture, Calibration, PipelineSettings, PlacementAnalysis, PlacementOutcome,
+    analyse_capture, combine, solve_capture, Calibration, PipelineSettings, PlacementAnalysis,
+    PlacementOutcome,
 };
-use dual_lidar_calib::advise::{next_placement, AdviceSetup};
 use dual_lidar_calib::refine::{refine, sensor_sigma_m, RefineMode, RefineSettings, Refinement};
 use dual_lidar_calib::scan::SensorRole;
-use dual_lidar_calib::solve::PlacementSolution;
-use nalgebra::Isometry3;
 use dual_lidar_calib::segment::SegmentMethod;
+use dual_lidar_calib::solve::PlacementSolution;
 use dual_lidar_calib::solve::{Coplanarity, ZPolicy};
+use nalgebra::Isometry3;
 
 /// Arguments of `solve`.
 #[derive(Debug, clap::Args)]
@@ -78,7 +81,10 @@ pub enum Segmenter {
 fn settings(args: &SolveArgs) -> anyhow::Result<PipelineSettings> {
     let mut settings = PipelineSettings::default();
     if let Some(h0) = args.h0 {
-        anyhow::ensure!(h0.is_finite() && h0 > 0.0, "--h0 must be a positive number of metres, got {h0}");
+        anyhow::ensure!(
+            h0.is_finite() && h0 > 0.0,
+            "--h0 must be a positive number of metres, got {h0}"
+        );
         settings.segment.h0_m = h0;
     }
     settings.segment.method = match args.segmenter {
@@ -86,7 +92,10 @@ fn settings(args: &SolveArgs) -> anyhow::Result<PipelineSettings> {
         Segmenter::Paper => SegmentMethod::Paper,
     };
     if let Some(z) = args.z {
-        anyhow::ensure!(z.is_finite() && z.abs() < 100.0, "--z must be a height in metres, got {z}");
+        anyhow::ensure!(
+            z.is_finite() && z.abs() < 100.0,
+            "--z must be a height in metres, got {z}"
+        );
         settings.solve.z = ZPolicy::Measured(z);
     }
     anyhow::ensure!(args.min_points >= 2, "--min-points must be at least 2");
@@ -122,7 +131,10 @@ fn selected(args: &SolveArgs) -> anyhow::Result<(Vec<&PathBuf>, Vec<usize>)> {
         .filter(|(i, _)| !args.exclude.contains(&(i + 1)))
         .map(|(_, p)| p)
         .collect();
-    anyhow::ensure!(!used.is_empty(), "every placement is excluded; nothing to solve");
+    anyhow::ensure!(
+        !used.is_empty(),
+        "every placement is excluded; nothing to solve"
+    );
     let mut excluded = args.exclude.clone();
     excluded.sort_unstable();
     excluded.dedup();
@@ -148,15 +160,22 @@ pub fn run(args: SolveArgs) -> anyhow::Result<()> {
     let mut outcomes: Vec<PlacementOutcome> = Vec::new();
     let mut failures = 0usize;
     for dir in captures {
-        let solved = load_capture_dir(dir).map_err(anyhow::Error::from).and_then(|loaded| {
-            solve_capture(&loaded.capture, loaded.assignment.as_ref(), &rough, &settings)
+        let solved = load_capture_dir(dir)
+            .map_err(anyhow::Error::from)
+            .and_then(|loaded| {
+                solve_capture(
+                    &loaded.capture,
+                    loaded.assignment.as_ref(),
+                    &rough,
+                    &settings,
+                )
                 .map_err(anyhow::Error::from)
                 .map(|(analysis, solution)| PlacementOutcome {
                     source: Some(loaded.dir.clone()),
                     analysis,
                     solution,
                 })
-        });
+            });
         match solved {
             Ok(outcome) => outcomes.push(outcome),
             Err(err) if args.skip_failed => {
@@ -186,9 +205,17 @@ pub fn run(args: SolveArgs) -> anyhow::Result<()> {
         )
         .context("joint refinement")?;
         if !args.estimate_target_angles && analyses.len() >= 3 {
-            refinement.notes.extend(target_check(&analyses, &solutions, &calibration, &rough, &refine_settings));
+            refinement.notes.extend(target_check(
+                &analyses,
+                &solutions,
+                &calibration,
+                &rough,
+                &refine_settings,
+            ));
         }
-        refinement.notes.extend(advice_note(&analyses, &refinement, &refine_settings));
+        refinement
+            .notes
+            .extend(advice_note(&analyses, &refinement, &refine_settings));
         let used: Vec<usize> = (0..calibration.placements.len()).collect();
         result = with_refinement(result, &calibration, &refinement, &used, &excluded);
     }
@@ -211,10 +238,18 @@ fn target_check(
         estimate_shape: Some(true),
         ..*settings
     };
-    let Ok(r) = refine(analyses, solutions, &calibration.combined.positioning_from_acquisition, rough, &free) else {
+    let Ok(r) = refine(
+        analyses,
+        solutions,
+        &calibration.combined.positioning_from_acquisition,
+        rough,
+        &free,
+    ) else {
         return Vec::new();
     };
-    let Some(shape) = r.shape else { return Vec::new() };
+    let Some(shape) = r.shape else {
+        return Vec::new();
+    };
     ["A|B", "A|C", "B|C"]
         .iter()
         .zip(shape.dihedral_rad.iter().zip(shape.sigma_rad))
@@ -235,7 +270,11 @@ fn target_check(
 /// Which further placement would shrink the largest bound, in words: the
 /// paper's lidar models with this capture's frames and noise, the floor
 /// just below the lowest estimated face C.
-fn advice_note(analyses: &[&PlacementAnalysis], refinement: &Refinement, settings: &RefineSettings) -> Option<String> {
+fn advice_note(
+    analyses: &[&PlacementAnalysis],
+    refinement: &Refinement,
+    settings: &RefineSettings,
+) -> Option<String> {
     let first = analyses.first()?;
     let mut setup = AdviceSetup::paper();
     setup.frames = first.positioning.averaged.n_frames.max(1);
@@ -244,18 +283,39 @@ fn advice_note(analyses: &[&PlacementAnalysis], refinement: &Refinement, setting
         sensor_sigma_m(first, SensorRole::Acquisition),
     ];
     setup.shape = refinement.shape.is_some();
-    let targets: Vec<Isometry3<f64>> = refinement.placements.iter().map(|d| d.positioning_from_target).collect();
-    let lowest = targets.iter().map(|t| t.translation.vector.z).fold(f64::INFINITY, f64::min);
+    let targets: Vec<Isometry3<f64>> = refinement
+        .placements
+        .iter()
+        .map(|d| d.positioning_from_target)
+        .collect();
+    let lowest = targets
+        .iter()
+        .map(|t| t.translation.vector.z)
+        .fold(f64::INFINITY, f64::min);
     setup.floor_z_m = lowest.is_finite().then_some(lowest - 0.02);
-    match next_placement(&setup, &refinement.positioning_from_acquisition, &targets, settings.mode) {
-        Ok(advice) => advice.first().map(|a| format!("next placement: {}", a.words)),
+    match next_placement(
+        &setup,
+        &refinement.positioning_from_acquisition,
+        &targets,
+        settings.mode,
+    ) {
+        Ok(advice) => advice
+            .first()
+            .map(|a| format!("next placement: {}", a.words)),
         Err(_) => None,
     }
 }
 
 /// `--mode 6dof`: tilted placements, all six axes, seeded by the rough pose.
-fn run_full(args: &SolveArgs, settings: &PipelineSettings, rough: &Isometry3<f64>) -> anyhow::Result<()> {
-    anyhow::ensure!(!args.no_refine, "--mode 6dof is a refinement; it cannot run with --no-refine");
+fn run_full(
+    args: &SolveArgs,
+    settings: &PipelineSettings,
+    rough: &Isometry3<f64>,
+) -> anyhow::Result<()> {
+    anyhow::ensure!(
+        !args.no_refine,
+        "--mode 6dof is a refinement; it cannot run with --no-refine"
+    );
     let (captures, excluded) = selected(args)?;
     let mut relaxed = *settings;
     // Tilted faces: the positioning corner is not square, C not horizontal.
@@ -264,16 +324,32 @@ fn run_full(args: &SolveArgs, settings: &PipelineSettings, rough: &Isometry3<f64
     let mut loaded = Vec::new();
     for dir in captures {
         let capture = load_capture_dir(dir)?;
-        let analysis = analyse_capture(&capture.capture, capture.assignment.as_ref(), rough, &relaxed)
-            .map_err(|e| in_capture(e.into(), dir))?;
+        let analysis = analyse_capture(
+            &capture.capture,
+            capture.assignment.as_ref(),
+            rough,
+            &relaxed,
+        )
+        .map_err(|e| in_capture(e.into(), dir))?;
         loaded.push((dir.clone(), analysis));
     }
     let analyses: Vec<&PlacementAnalysis> = loaded.iter().map(|(_, a)| a).collect();
     let refine_settings = refine_settings(args, settings);
-    let mut refinement = refine(&analyses, &[], rough, rough, &refine_settings).context("joint 6-DoF refinement")?;
-    refinement.notes.extend(advice_note(&analyses, &refinement, &refine_settings));
-    let pairs: Vec<(&std::path::Path, &PlacementAnalysis)> = loaded.iter().map(|(d, a)| (d.as_path(), a)).collect();
-    let result = result_file_full(&pairs, &refinement, rough, Some(&args.rough), settings, &excluded);
+    let mut refinement =
+        refine(&analyses, &[], rough, rough, &refine_settings).context("joint 6-DoF refinement")?;
+    refinement
+        .notes
+        .extend(advice_note(&analyses, &refinement, &refine_settings));
+    let pairs: Vec<(&std::path::Path, &PlacementAnalysis)> =
+        loaded.iter().map(|(d, a)| (d.as_path(), a)).collect();
+    let result = result_file_full(
+        &pairs,
+        &refinement,
+        rough,
+        Some(&args.rough),
+        settings,
+        &excluded,
+    );
     print_summary(&result, &Pose::from_isometry(rough));
     write_result(&args.out, &result).with_context(|| "writing the result".to_string())?;
     println!("wrote {}", args.out.display());
@@ -304,7 +380,10 @@ fn cop_line(label: &str, c: &Coplanarity) -> String {
 
 fn print_summary(result: &ResultFile, rough: &Pose) {
     for (i, p) in result.placements.iter().enumerate() {
-        let name = p.capture.clone().unwrap_or_else(|| format!("placement {}", i + 1));
+        let name = p
+            .capture
+            .clone()
+            .unwrap_or_else(|| format!("placement {}", i + 1));
         let pose = &p.positioning_from_acquisition;
         println!("{name} (assignment: {})", p.assignment_source);
         println!("  {}", pose_line("pose", &pose.xyz, &pose.rpy));
@@ -316,7 +395,10 @@ fn print_summary(result: &ResultFile, rough: &Pose) {
             p.roots.len(),
             p.roots
                 .iter()
-                .map(|r| format!("{:.4}", r.agreement.iter().copied().fold(f64::INFINITY, f64::min)))
+                .map(|r| format!(
+                    "{:.4}",
+                    r.agreement.iter().copied().fold(f64::INFINITY, f64::min)
+                ))
                 .collect::<Vec<_>>()
                 .join(" / ")
         );
@@ -331,13 +413,22 @@ fn print_summary(result: &ResultFile, rough: &Pose) {
     let delta_rpy: Vec<f64> = (0..3).map(|i| result.rpy[i] - rough.rpy_rad[i]).collect();
     println!(
         "{}",
-        pose_line("change", &[delta[0], delta[1], delta[2]], &[delta_rpy[0], delta_rpy[1], delta_rpy[2]])
+        pose_line(
+            "change",
+            &[delta[0], delta[1], delta[2]],
+            &[delta_rpy[0], delta_rpy[1], delta_rpy[2]]
+        )
     );
     if let Some(spread) = &result.spread {
-        println!("{}", pose_line("spread (1σ)", &spread.xyz_m, &spread.rpy_rad));
+        println!(
+            "{}",
+            pose_line("spread (1σ)", &spread.xyz_m, &spread.rpy_rad)
+        );
     }
     if let Some(sigma) = &result.sigma {
-        let f = |v: Option<f64>, k: f64, unit: &str| v.map_or("held".to_string(), |v| format!("{:.2} {unit}", v * k));
+        let f = |v: Option<f64>, k: f64, unit: &str| {
+            v.map_or("held".to_string(), |v| format!("{:.2} {unit}", v * k))
+        };
         println!(
             "1-sigma      x {}  y {}  z {}  roll {}  pitch {}  yaw {}",
             f(sigma.x, 1e3, "mm"),
@@ -357,12 +448,19 @@ fn print_summary(result: &ResultFile, rough: &Pose) {
     println!("z: {} ({z_words})", result.z_source);
     if let Some(r) = &result.refinement {
         if let Some((a, b, rho)) = &r.strongest_correlation {
-            println!("strongest correlation: {a} with {b} ({rho:+.3}); weakest direction: {}", r.weakest_direction);
+            println!(
+                "strongest correlation: {a} with {b} ({rho:+.3}); weakest direction: {}",
+                r.weakest_direction
+            );
         }
         println!(
             "refinement: {} iterations, {}, residual scale {:.3}",
             r.iterations,
-            if r.converged { "converged" } else { "NOT converged" },
+            if r.converged {
+                "converged"
+            } else {
+                "NOT converged"
+            },
             r.residual_scale
         );
         for (k, p) in r.placements.iter().enumerate() {
@@ -379,7 +477,11 @@ fn print_summary(result: &ResultFile, rough: &Pose) {
         }
         if let Some(angles) = &r.target_angles_rad {
             for (name, [a, s]) in ["A|B", "A|C", "B|C"].iter().zip(angles) {
-                println!("  target faces {name}: {:.3}° ± {:.3}°", a.to_degrees(), s.to_degrees());
+                println!(
+                    "  target faces {name}: {:.3}° ± {:.3}°",
+                    a.to_degrees(),
+                    s.to_degrees()
+                );
             }
         }
         if !r.excluded.is_empty() {

@@ -56,7 +56,10 @@ impl LineFit {
             return None;
         }
         let n = points.len() as f64;
-        let mean = points.iter().fold(Vector2::zeros(), |acc, p| acc + p.coords) / n;
+        let mean = points
+            .iter()
+            .fold(Vector2::zeros(), |acc, p| acc + p.coords)
+            / n;
         let (mut sxx, mut sxy, mut syy) = (0.0, 0.0, 0.0);
         for p in points {
             let d = p.coords - mean;

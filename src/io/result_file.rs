@@ -340,8 +340,10 @@ pub fn with_refinement(
     let m = refinement.positioning_from_acquisition;
     let pose = PoseRecord::new(&m);
     let rough = crate::geometry::isometry_from_matrix(&result.rough.matrix).unwrap_or(m);
-    let used_outcomes: Vec<PlacementOutcome> =
-        used.iter().filter_map(|&i| calibration.placements.get(i).cloned()).collect();
+    let used_outcomes: Vec<PlacementOutcome> = used
+        .iter()
+        .filter_map(|&i| calibration.placements.get(i).cloned())
+        .collect();
     result.f_cop_m = CoplanarityRecord {
         before: pooled_coplanarity(&used_outcomes, &rough),
         after: pooled_coplanarity(&used_outcomes, &m),
@@ -362,7 +364,9 @@ pub fn with_refinement(
         yaw: s[5],
     });
     for (k, &i) in used.iter().enumerate() {
-        if let (Some(record), Some(d)) = (result.placements.get_mut(i), refinement.placements.get(k)) {
+        if let (Some(record), Some(d)) =
+            (result.placements.get_mut(i), refinement.placements.get(k))
+        {
             record.refined = Some(refined_record(d));
         }
     }
@@ -382,7 +386,9 @@ pub fn with_refinement(
             .strongest_correlation
             .map(|(i, j, r)| (AXES[i].to_string(), AXES[j].to_string(), r)),
         condition_number: refinement.observability.condition_number,
-        weakest_direction: crate::refine::direction_words(&refinement.observability.weakest_direction),
+        weakest_direction: crate::refine::direction_words(
+            &refinement.observability.weakest_direction,
+        ),
         residual_scale: refinement.residual_scale,
         iterations: refinement.report.iterations,
         converged: refinement.report.converged,
@@ -435,7 +441,12 @@ pub fn result_file_full(
     let list: Vec<&crate::pipeline::PlacementAnalysis> = analyses.iter().map(|(_, a)| *a).collect();
     let cop = |m: &Isometry3<f64>| {
         let v = crate::refine::f_cop_against_refined_target(&list, refinement, m);
-        Coplanarity { a: v[0], b: v[1], c: v[2], all: v[3] }
+        Coplanarity {
+            a: v[0],
+            b: v[1],
+            c: v[2],
+            all: v[3],
+        }
     };
     let empty = Calibration {
         placements: Vec::new(),
@@ -453,8 +464,14 @@ pub fn result_file_full(
         after: cop(&refinement.positioning_from_acquisition),
     };
     result.z_source = "estimated".into();
-    result.combination = format!("joint 6-DoF refinement over {} tilted placements", analyses.len());
-    result.inputs.captures = analyses.iter().map(|(p, _)| p.display().to_string()).collect();
+    result.combination = format!(
+        "joint 6-DoF refinement over {} tilted placements",
+        analyses.len()
+    );
+    result.inputs.captures = analyses
+        .iter()
+        .map(|(p, _)| p.display().to_string())
+        .collect();
     result.estimator = "joint 6-DoF refinement (range residuals of every assigned beam, Cauchy loss), seeded by the rough pose and the acquisition lidar's closed form".into();
     result
 }

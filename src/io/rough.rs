@@ -35,7 +35,9 @@ pub fn parse_rough_pose(text: &str) -> std::result::Result<Isometry3<f64>, Strin
             Ok(Pose::new(xyz, rpy).to_isometry())
         }
         (None, None, Some(matrix)) => isometry_from_matrix(&matrix),
-        (None, None, None) => Err("expected {\"xyz\": [..], \"rpy\": [..]} or {\"matrix\": [[..]]}".into()),
+        (None, None, None) => {
+            Err("expected {\"xyz\": [..], \"rpy\": [..]} or {\"matrix\": [[..]]}".into())
+        }
         (Some(_), None, None) | (None, Some(_), None) => {
             Err("xyz and rpy must be given together".into())
         }
@@ -71,8 +73,10 @@ mod tests {
 
     #[test]
     fn both_forms_parse_to_the_same_pose() {
-        let a = parse_rough_pose(r#"{"xyz": [-0.33, 0.0, 0.95], "rpy": [0.0, 0.5236, 0.0]}"#).unwrap();
-        let m = serde_json::to_string(&serde_json::json!({ "matrix": matrix_from_isometry(&a) })).unwrap();
+        let a =
+            parse_rough_pose(r#"{"xyz": [-0.33, 0.0, 0.95], "rpy": [0.0, 0.5236, 0.0]}"#).unwrap();
+        let m = serde_json::to_string(&serde_json::json!({ "matrix": matrix_from_isometry(&a) }))
+            .unwrap();
         let b = parse_rough_pose(&m).unwrap();
         assert!((a.to_homogeneous() - b.to_homogeneous()).norm() < 1e-9);
         let c = parse_rough_pose(&rough_pose_to_json(&a)).unwrap();

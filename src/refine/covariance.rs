@@ -40,7 +40,10 @@ pub fn correlation(cov: &Matrix6<f64>) -> Matrix6<f64> {
 }
 
 /// The most correlated pair of estimated axes `(i, j, ρ)`.
-pub fn strongest_correlation(corr: &Matrix6<f64>, estimated: &[bool; 6]) -> Option<(usize, usize, f64)> {
+pub fn strongest_correlation(
+    corr: &Matrix6<f64>,
+    estimated: &[bool; 6],
+) -> Option<(usize, usize, f64)> {
     let mut best: Option<(usize, usize, f64)> = None;
     for i in 0..6 {
         for j in (i + 1)..6 {
@@ -96,7 +99,11 @@ pub fn observability(cov: &Matrix6<f64>, estimated: &[bool; 6]) -> Observability
     for (r, &i) in idx.iter().enumerate() {
         weakest_direction[i] = eig.eigenvectors[(r, max_k)];
     }
-    let condition_number = if min_v > 0.0 { max_v / min_v } else { f64::INFINITY };
+    let condition_number = if min_v > 0.0 {
+        max_v / min_v
+    } else {
+        f64::INFINITY
+    };
     Observability {
         condition_number,
         weakest_direction,

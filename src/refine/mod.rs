@@ -11,9 +11,13 @@ mod observations;
 mod problem;
 mod seed;
 
-pub use covariance::{correlation, direction_words, observability, strongest_correlation, Observability, AXES};
+pub use covariance::{
+    correlation, direction_words, observability, strongest_correlation, Observability, AXES,
+};
 pub use model::{isometry, pose_vector, predicted_range, Face, Observation, State, TargetShape};
-pub use observations::{observations, sensor_sigma_m, DEFAULT_ACQUISITION_SIGMA_M, DEFAULT_POSITIONING_SIGMA_M};
+pub use observations::{
+    observations, sensor_sigma_m, DEFAULT_ACQUISITION_SIGMA_M, DEFAULT_POSITIONING_SIGMA_M,
+};
 pub use problem::{Problem, Slot, SolveReport};
 pub use seed::{seed_full, seed_level};
 
@@ -142,7 +146,11 @@ pub fn free_slots(mode: RefineMode, placements: usize, shape: bool) -> Vec<Slot>
 }
 
 /// Solves the problem from `state` and evaluates uncertainty and diagnostics.
-pub fn refine_problem(problem: &Problem, mut state: State, settings: &RefineSettings) -> Result<Refinement> {
+pub fn refine_problem(
+    problem: &Problem,
+    mut state: State,
+    settings: &RefineSettings,
+) -> Result<Refinement> {
     let first = problem.solve(&mut state, settings.max_iterations);
     // Beams at segment ends may sit on the neighbouring face; their residuals
     // are only a few sigma, so the loss down-weights but does not reject
@@ -252,7 +260,11 @@ fn relabel(problem: &Problem, state: &State) -> (Problem, usize) {
     (out, moved)
 }
 
-fn shape_estimate(problem: &Problem, state: &State, cov: &nalgebra::DMatrix<f64>) -> Option<ShapeEstimate> {
+fn shape_estimate(
+    problem: &Problem,
+    state: &State,
+    cov: &nalgebra::DMatrix<f64>,
+) -> Option<ShapeEstimate> {
     let cols: Vec<usize> = problem
         .free
         .iter()
@@ -265,10 +277,18 @@ fn shape_estimate(problem: &Problem, state: &State, cov: &nalgebra::DMatrix<f64>
     let dihedral_rad = TargetShape::from_array(state.shape).dihedral_angles_rad();
     // Each dihedral angle moves one-for-one with its own shape parameter.
     let sigma_rad = [0, 1, 2].map(|i| cov[(cols[i], cols[i])].max(0.0).sqrt());
-    Some(ShapeEstimate { dihedral_rad, sigma_rad })
+    Some(ShapeEstimate {
+        dihedral_rad,
+        sigma_rad,
+    })
 }
 
-fn diagnostics(problem: &Problem, state: &State, residuals: &[f64], settings: &RefineSettings) -> Vec<PlacementDiagnostics> {
+fn diagnostics(
+    problem: &Problem,
+    state: &State,
+    residuals: &[f64],
+    settings: &RefineSettings,
+) -> Vec<PlacementDiagnostics> {
     let normals = TargetShape::from_array(state.shape).normals();
     let extrinsic = isometry(&state.extrinsic);
     let mut out: Vec<PlacementDiagnostics> = state
@@ -282,21 +302,36 @@ fn diagnostics(problem: &Problem, state: &State, residuals: &[f64], settings: &R
             let mut norm_sum = 0.0;
             let mut cop = [0.0; 3];
             let mut cop_n = [0usize; 3];
-            for (obs, s) in problem.observations.iter().zip(residuals).filter(|(o, _)| o.placement == j) {
+            for (obs, s) in problem
+                .observations
+                .iter()
+                .zip(residuals)
+                .filter(|(o, _)| o.placement == j)
+            {
                 let k = usize::from(obs.sensor == crate::scan::SensorRole::Acquisition);
                 sums[k] += (s * obs.sigma_m).powi(2);
                 counts[k] += 1;
                 norm_sum += s * s;
                 if k == 1 {
                     let p = extrinsic
-                        * Point3::new(obs.range_m * obs.bearing_rad.cos(), obs.range_m * obs.bearing_rad.sin(), 0.0);
+                        * Point3::new(
+                            obs.range_m * obs.bearing_rad.cos(),
+                            obs.range_m * obs.bearing_rad.sin(),
+                            0.0,
+                        );
                     let n = target.rotation * normals[obs.face.index()];
                     let d = (p.coords - target.translation.vector).dot(&n).abs();
                     cop[obs.face.index()] += d;
                     cop_n[obs.face.index()] += 1;
                 }
             }
-            let rms = |k: usize| if counts[k] == 0 { f64::NAN } else { (sums[k] / counts[k] as f64).sqrt() };
+            let rms = |k: usize| {
+                if counts[k] == 0 {
+                    f64::NAN
+                } else {
+                    (sums[k] / counts[k] as f64).sqrt()
+                }
+            };
             let mean = |s: f64, n: usize| if n == 0 { f64::NAN } else { s / n as f64 };
             let total_n = counts[0] + counts[1];
             PlacementDiagnostics {
@@ -414,10 +449,20 @@ pub fn f_cop_against_refined_target(
     let mut sums = [0.0; 3];
     let mut counts = [0usize; 3];
     for (j, a) in analyses.iter().enumerate() {
-        let Some(d) = refinement.placements.get(j) else { continue };
+        let Some(d) = refinement.placements.get(j) else {
+            continue;
+        };
         let target = d.positioning_from_target;
-        for obs in observations(a, j).iter().filter(|o| o.sensor == crate::scan::SensorRole::Acquisition) {
-            let p = extrinsic * Point3::new(obs.range_m * obs.bearing_rad.cos(), obs.range_m * obs.bearing_rad.sin(), 0.0);
+        for obs in observations(a, j)
+            .iter()
+            .filter(|o| o.sensor == crate::scan::SensorRole::Acquisition)
+        {
+            let p = extrinsic
+                * Point3::new(
+                    obs.range_m * obs.bearing_rad.cos(),
+                    obs.range_m * obs.bearing_rad.sin(),
+                    0.0,
+                );
             let n = target.rotation * normals[obs.face.index()];
             sums[obs.face.index()] += (p.coords - target.translation.vector).dot(&n).abs();
             counts[obs.face.index()] += 1;

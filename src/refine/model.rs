@@ -99,7 +99,12 @@ pub fn isometry(v: &[f64; 6]) -> Isometry3<f64> {
 pub fn pose_vector(iso: &Isometry3<f64>) -> [f64; 6] {
     let p = Pose::from_isometry(iso);
     [
-        p.xyz_m[0], p.xyz_m[1], p.xyz_m[2], p.rpy_rad[0], p.rpy_rad[1], p.rpy_rad[2],
+        p.xyz_m[0],
+        p.xyz_m[1],
+        p.xyz_m[2],
+        p.rpy_rad[0],
+        p.rpy_rad[1],
+        p.rpy_rad[2],
     ]
 }
 
@@ -135,7 +140,13 @@ pub fn normalized_residual(
         SensorRole::Acquisition => isometry(extrinsic),
     };
     let normals = TargetShape::from_array(*shape).normals();
-    match predicted_range(&sensor_pose, &isometry(target), &normals, obs.face, obs.bearing_rad) {
+    match predicted_range(
+        &sensor_pose,
+        &isometry(target),
+        &normals,
+        obs.face,
+        obs.bearing_rad,
+    ) {
         Some(r) if r.is_finite() => (obs.range_m - r) / obs.sigma_m,
         // Parallel or behind: a large residual that the robust loss caps.
         _ => 1e6,
@@ -152,8 +163,16 @@ mod tests {
         for a in angles {
             assert!((a - std::f64::consts::FRAC_PI_2).abs() < 1e-12);
         }
-        let bent = TargetShape { ab: 0.01, ac: 0.0, bc: 0.0 }.dihedral_angles_rad();
-        assert!((bent[0] - std::f64::consts::FRAC_PI_2 - 0.01).abs() < 1e-4, "{bent:?}");
+        let bent = TargetShape {
+            ab: 0.01,
+            ac: 0.0,
+            bc: 0.0,
+        }
+        .dihedral_angles_rad();
+        assert!(
+            (bent[0] - std::f64::consts::FRAC_PI_2 - 0.01).abs() < 1e-4,
+            "{bent:?}"
+        );
     }
 
     #[test]

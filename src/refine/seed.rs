@@ -17,7 +17,9 @@ pub fn seed_level(
     z: ZPolicy,
 ) -> Result<State> {
     if solutions.is_empty() {
-        return Err(Error::InvalidInput("level refinement needs the closed-form solutions".into()));
+        return Err(Error::InvalidInput(
+            "level refinement needs the closed-form solutions".into(),
+        ));
     }
     let mut e = pose_vector(extrinsic);
     if let ZPolicy::Measured(z) = z {
@@ -29,7 +31,14 @@ pub fn seed_level(
         .map(|s| {
             let t = &s.positioning_target;
             let vertex = seeded * s.vertex_in_acquisition;
-            [t.edge_xy_m.x, t.edge_xy_m.y, vertex.z, 0.0, 0.0, super::yaw_of(&t.n_b)]
+            [
+                t.edge_xy_m.x,
+                t.edge_xy_m.y,
+                vertex.z,
+                0.0,
+                0.0,
+                super::yaw_of(&t.n_b),
+            ]
         })
         .collect();
     Ok(State {
@@ -40,7 +49,8 @@ pub fn seed_level(
 }
 
 fn fit(points: &[nalgebra::Point2<f64>], name: &str) -> Result<LineFit> {
-    LineFit::fit(points).ok_or_else(|| Error::Rejected(format!("{name} has too few points to seed the refinement")))
+    LineFit::fit(points)
+        .ok_or_else(|| Error::Rejected(format!("{name} has too few points to seed the refinement")))
 }
 
 /// 6-DoF mode: the extrinsic from the rough pose, each target from the
@@ -58,7 +68,11 @@ pub fn seed_full(analyses: &[&PlacementAnalysis], rough: &Isometry3<f64>) -> Res
                 direction: Unit::new_normalize(rough.rotation * Vector3::new(d.x, d.y, 0.0)),
             })
         };
-        let lines = [line(&f.l_a, "L_A")?, line(&f.l_b, "L_B")?, line(&f.l_c, "L_C")?];
+        let lines = [
+            line(&f.l_a, "L_A")?,
+            line(&f.l_b, "L_B")?,
+            line(&f.l_c, "L_C")?,
+        ];
         let roots = closed_form_roots(&lines, &Point3::from(rough.translation.vector))?;
         let misfit = |normals: &[Unit<Vector3<f64>>; 3], vertex: &Point3<f64>| {
             let on = |pts: &[nalgebra::Point2<f64>], n: &Unit<Vector3<f64>>| {

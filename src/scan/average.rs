@@ -159,7 +159,10 @@ fn robust_mean(values: &mut [f64]) -> Option<(f64, usize, f64)> {
     }
     let mean = sum / count as f64;
     let var = variance(
-        &mut values.iter().copied().filter(|v| (*v - median).abs() <= gate),
+        &mut values
+            .iter()
+            .copied()
+            .filter(|v| (*v - median).abs() <= gate),
         mean,
         count,
     );

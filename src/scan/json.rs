@@ -37,11 +37,14 @@ struct FrameFile {
 
 /// Parses a scan file's text; the error names what is wrong (not the file).
 pub fn parse_scan_json(text: &str) -> std::result::Result<Scan, String> {
-    let file: ScanFile = serde_json::from_str(text).map_err(|e| format!("invalid scan JSON: {e}"))?;
+    let file: ScanFile =
+        serde_json::from_str(text).map_err(|e| format!("invalid scan JSON: {e}"))?;
     let mut frames = Vec::with_capacity(file.frames.len());
     for (k, f) in file.frames.into_iter().enumerate() {
         if !f.angle_min.is_finite() || !f.angle_increment.is_finite() {
-            return Err(format!("frame {k}: angle_min and angle_increment must be finite"));
+            return Err(format!(
+                "frame {k}: angle_min and angle_increment must be finite"
+            ));
         }
         let range_min_m = f.range_min.unwrap_or(0.0);
         let range_max_m = f.range_max.unwrap_or(f64::INFINITY);
@@ -56,7 +59,11 @@ pub fn parse_scan_json(text: &str) -> std::result::Result<Scan, String> {
             angle_increment_rad: f.angle_increment,
             range_min_m,
             range_max_m,
-            ranges_m: f.ranges.into_iter().map(|r| r.unwrap_or(f64::NAN)).collect(),
+            ranges_m: f
+                .ranges
+                .into_iter()
+                .map(|r| r.unwrap_or(f64::NAN))
+                .collect(),
             intensities: f
                 .intensities
                 .map(|v| v.into_iter().map(|i| i.unwrap_or(f64::NAN)).collect()),
@@ -130,7 +137,8 @@ mod tests {
 
     #[test]
     fn optional_fields_may_be_left_out_and_round_trip() {
-        let text = r#"{"frames": [{"angle_min": 0.0, "angle_increment": 0.01, "ranges": [1.0, 2.0]}]}"#;
+        let text =
+            r#"{"frames": [{"angle_min": 0.0, "angle_increment": 0.01, "ranges": [1.0, 2.0]}]}"#;
         let scan = parse_scan_json(text).unwrap();
         let again = parse_scan_json(&to_json_string(&scan)).unwrap();
         assert_eq!(again.frames[0].ranges_m, scan.frames[0].ranges_m);

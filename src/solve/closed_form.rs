@@ -37,7 +37,11 @@ const TANGENT_TOLERANCE: f64 = 1e-6;
 /// oriented toward `sensor_origin`.
 pub fn closed_form_roots(lines: &[Line3; 3], sensor_origin: &Point3<f64>) -> Result<Vec<Root>> {
     let [l_a, l_b, l_c] = [lines[0].direction, lines[1].direction, lines[2].direction];
-    for (i, j, name) in [(0, 1, "L_A and L_B"), (0, 2, "L_A and L_C"), (1, 2, "L_B and L_C")] {
+    for (i, j, name) in [
+        (0, 1, "L_A and L_B"),
+        (0, 2, "L_A and L_C"),
+        (1, 2, "L_B and L_C"),
+    ] {
         let s = lines[i].direction.cross(&lines[j].direction).norm();
         if s < 10f64.to_radians().sin() {
             return Err(Error::Rejected(format!(

@@ -31,7 +31,10 @@ pub fn combine_placements(poses: &[Isometry3<f64>]) -> Option<CombinedPose> {
         acc + p.rotation.to_rotation_matrix().into_inner()
     });
     let r = nearest_rotation(&sum);
-    let mean = Isometry3::from_parts(Translation3::from(t), UnitQuaternion::from_rotation_matrix(&r));
+    let mean = Isometry3::from_parts(
+        Translation3::from(t),
+        UnitQuaternion::from_rotation_matrix(&r),
+    );
     let mut xyz_var = [0.0; 3];
     let mut rpy_var = [0.0; 3];
     let mean_pose = Pose::from_isometry(&mean);

@@ -75,7 +75,8 @@ mod tests {
 
     #[test]
     fn exact_frames_recover_the_true_pose() {
-        let truth = crate::geometry::Pose::new([-0.33, 0.02, 0.95], [0.01, 0.52, -0.03]).to_isometry();
+        let truth =
+            crate::geometry::Pose::new([-0.33, 0.02, 0.95], [0.01, 0.52, -0.03]).to_isometry();
         let rough = crate::geometry::Pose::new([-0.30, 0.0, 0.96], [0.0, 0.50, 0.0]).to_isometry();
         // Target in P frame: vertex (2.5, 0.1, -0.3), normals rotated by 30° yaw.
         let yaw = nalgebra::Rotation3::from_euler_angles(0.0, 0.0, 0.5);
@@ -87,7 +88,8 @@ mod tests {
         let vertex = Point3::new(2.5, 0.1, -0.3);
         // What A sees (in its own frame), mapped through the rough pose.
         let rough_from_true = rough * truth.inverse();
-        let a_normals = p_normals.map(|n| Unit::new_normalize(rough_from_true.rotation * n.into_inner()));
+        let a_normals =
+            p_normals.map(|n| Unit::new_normalize(rough_from_true.rotation * n.into_inner()));
         let a_vertex = rough_from_true * vertex;
         let m_com = compensation(
             &a_normals,

@@ -60,7 +60,11 @@ pub fn coplanarity(
                 plane.signed_distance_m(&q).abs()
             })
             .sum();
-        *mean = if points.is_empty() { f64::NAN } else { sum / points.len() as f64 };
+        *mean = if points.is_empty() {
+            f64::NAN
+        } else {
+            sum / points.len() as f64
+        };
         total += sum;
         count += points.len();
     }
@@ -68,6 +72,10 @@ pub fn coplanarity(
         a: means[0],
         b: means[1],
         c: means[2],
-        all: if count == 0 { f64::NAN } else { total / count as f64 },
+        all: if count == 0 {
+            f64::NAN
+        } else {
+            total / count as f64
+        },
     }
 }

@@ -238,7 +238,11 @@ pub fn solve_placement(
         )));
     }
     let vertex_in_acquisition = rough.inverse() * chosen.root.vertex;
-    let faces = [points.l_a.as_slice(), points.l_b.as_slice(), points.l_c.as_slice()];
+    let faces = [
+        points.l_a.as_slice(),
+        points.l_b.as_slice(),
+        points.l_c.as_slice(),
+    ];
     let f_cop_before = coplanarity(faces, rough, &target, &vertex_in_acquisition);
     let f_cop_after = coplanarity(faces, &result, &target, &vertex_in_acquisition);
     let mut warnings = Vec::new();

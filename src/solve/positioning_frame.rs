@@ -44,7 +44,11 @@ pub fn positioning_target(
     let oriented = |fit: &LineFit| {
         let n = fit.line.normal();
         // Toward the origin: n · (0 - point) > 0.
-        let n = if n.dot(&fit.line.point.coords) > 0.0 { -n } else { n };
+        let n = if n.dot(&fit.line.point.coords) > 0.0 {
+            -n
+        } else {
+            n
+        };
         Unit::new_normalize(Vector3::new(n.x, n.y, 0.0))
     };
     let n_a = oriented(h_a);
@@ -58,9 +62,10 @@ pub fn positioning_target(
             max_face_angle_error_rad.to_degrees()
         )));
     }
-    let edge_xy_m = h_a.line.intersect(&h_b.line).ok_or_else(|| {
-        Error::Rejected("H_A and H_B are parallel: no corner edge".into())
-    })?;
+    let edge_xy_m = h_a
+        .line
+        .intersect(&h_b.line)
+        .ok_or_else(|| Error::Rejected("H_A and H_B are parallel: no corner edge".into()))?;
     Ok(PositioningTarget {
         n_a,
         n_b,
@@ -75,9 +80,7 @@ mod tests {
     use super::*;
 
     fn fit_through(a: Point2<f64>, b: Point2<f64>) -> LineFit {
-        let pts: Vec<_> = (0..=20)
-            .map(|i| a + (b - a) * (i as f64 / 20.0))
-            .collect();
+        let pts: Vec<_> = (0..=20).map(|i| a + (b - a) * (i as f64 / 20.0)).collect();
         LineFit::fit(&pts).unwrap()
     }
 
