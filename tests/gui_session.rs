@@ -148,10 +148,13 @@ fn quitting_with_an_unsaved_result_asks_first() {
     settle(&mut h);
     assert!(!app(&h).state().unsaved_result);
     let file = dual_lidar_calib::io::result_file::read_result(&out).unwrap();
-    let got = app(&h).state().captures[0]
-        .solution()
-        .unwrap()
-        .solution
+    // One placement is refined too: the file carries the refined pose and its sigma.
+    assert!(file.sigma.is_some());
+    let got = app(&h)
+        .state()
+        .current_joint()
+        .expect("joint refinement of the one placement")
+        .refinement
         .positioning_from_acquisition;
     let m = got.to_homogeneous();
     for (r, row) in file.positioning_from_acquisition.iter().enumerate() {

@@ -8,8 +8,8 @@ use super::config::ConfigStore;
 use super::state::AppState;
 use super::worker::Worker;
 use super::{
-    assignment_panel, captures_panel, export, joint_panel, judge_panel, result_panel, rough_panel, scan_view,
-    segment_panel,
+    assignment_panel, captures_panel, export, joint_panel, judge_panel, result_panel, rough_panel,
+    scan_view, segment_panel,
 };
 use crate::assign::Role;
 use crate::io::session::CaptureSource;

@@ -284,8 +284,13 @@ impl AppState {
     /// The joint refinement, if it succeeded on the current inputs.
     pub fn current_joint(&self) -> Option<&Arc<JointResult>> {
         let joint = self.joint.as_ref()?;
-        let current = joint.inputs == self.joint_inputs() && joint.excluded == self.excluded_numbers();
-        joint.result.as_ref().ok().filter(|_| current && !joint.inputs.is_empty())
+        let current =
+            joint.inputs == self.joint_inputs() && joint.excluded == self.excluded_numbers();
+        joint
+            .result
+            .as_ref()
+            .ok()
+            .filter(|_| current && !joint.inputs.is_empty())
     }
 
     pub fn solve_settings(&self) -> SolveSettings {

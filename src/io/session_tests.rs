@@ -84,6 +84,8 @@ fn missing_fields_take_defaults() {
     let s = parse_session(r#"{"version": 1, "captures": [{"source": {"dir": "x"}}]}"#).unwrap();
     assert_eq!(s.captures[0].assignment, None);
     assert_eq!(s.captures[0].forced_root, None);
+    // Sessions from before the "use in solve" toggle use every capture.
+    assert!(!s.captures[0].excluded);
     assert_eq!(s.rough, None);
     assert_eq!(s.settings, SessionSettings::default());
     assert_eq!(s.settings.z.policy(), Some(ZPolicy::Rough));
