@@ -210,6 +210,7 @@ impl CalibApp {
         self.dropped_files(ui.ctx(), &mut commands);
         self.commands.extend(commands);
         self.apply_commands();
+        self.poll_joint();
         self.close_request(ui.ctx());
         if self.worker.busy() > 0 {
             ui.ctx()

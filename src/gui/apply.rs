@@ -141,6 +141,10 @@ impl CalibApp {
                     self.solve(id);
                 }
             }
+            Command::SetRefineMode(mode) => {
+                self.state.settings.mode = mode;
+                self.refresh_joint();
+            }
             Command::SetUseInSolve(id, used) => {
                 if let Some(c) = self.state.capture_mut(id) {
                     c.use_in_solve = used;

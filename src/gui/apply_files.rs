@@ -6,10 +6,11 @@ use super::command::{Command, DialogPurpose};
 use super::export::solved_outcomes;
 use super::worker::Reply;
 use crate::io::capture_dir::ASSIGNMENT_FILE;
-use crate::io::result_file::{result_file, with_refinement, write_result};
+use crate::io::result_file::{result_file, result_file_full, with_refinement, write_result};
 use crate::io::session::CaptureSource;
 use crate::io::write_assignment;
 use crate::pipeline::combine;
+use crate::refine::RefineMode;
 
 impl CalibApp {
     pub(super) fn save_assignment(&mut self) {
@@ -38,13 +39,19 @@ impl CalibApp {
             return;
         };
         let outcomes = solved_outcomes(&self.state);
-        if outcomes.is_empty() {
+        let joint = self.state.current_joint().cloned();
+        let full = self.state.settings.mode == RefineMode::Full6Dof;
+        if full && joint.is_none() {
+            self.state
+                .error("nothing to export: the 6-DoF refinement has not succeeded");
+            return;
+        }
+        if !full && outcomes.is_empty() {
             self.state.error("nothing to export: solve a capture first");
             return;
         }
         let settings = self.state.pipeline_settings(None);
         let rough_file = self.state.rough_file.clone();
-        let joint = self.state.current_joint().cloned();
         let excluded = self.state.excluded_numbers();
         self.ui.export_path = path.display().to_string();
         self.worker.run(move |_| {
@@ -52,11 +59,26 @@ impl CalibApp {
                 // The refined result: the calibration holds the used
                 // placements only, so `used` is all of them.
                 Some(j) => {
-                    let file =
-                        result_file(&j.calibration, &rough, rough_file.as_deref(), &settings);
-                    let used: Vec<usize> = (0..j.calibration.placements.len()).collect();
-                    let file =
-                        with_refinement(file, &j.calibration, &j.refinement, &used, &excluded);
+                    let file = match &j.calibration {
+                        Some(calibration) => {
+                            let file =
+                                result_file(calibration, &rough, rough_file.as_deref(), &settings);
+                            let used: Vec<usize> = (0..calibration.placements.len()).collect();
+                            with_refinement(file, calibration, &j.refinement, &used, &excluded)
+                        }
+                        None => {
+                            let pairs: Vec<_> =
+                                j.analyses.iter().map(|(d, a)| (d.as_path(), a)).collect();
+                            result_file_full(
+                                &pairs,
+                                &j.refinement,
+                                &rough,
+                                rough_file.as_deref(),
+                                &settings,
+                                &excluded,
+                            )
+                        }
+                    };
                     write_result(&path, &file)
                 }
                 None => combine(outcomes).and_then(|calibration| {

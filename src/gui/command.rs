@@ -61,6 +61,8 @@ pub enum Command {
     SetZ(SessionZ),
     /// Use a capture in the joint solve and the export, or leave it out.
     SetUseInSolve(CaptureId, bool),
+    /// The joint refinement's mode (level or 6-DoF).
+    SetRefineMode(crate::refine::RefineMode),
     ExportResult(PathBuf),
     CopyMatrix,
     CopyPose,

@@ -52,10 +52,15 @@ pub fn combined_pose(state: &AppState) -> Option<(Pose, CombinedPose, usize)> {
 }
 
 /// The pose to export or copy: the joint refinement's when it succeeded on
-/// the current inputs, else the one used placement or the mean of several.
+/// the current inputs, else (level mode) the one used placement or the mean
+/// of several.
 pub fn final_pose(state: &AppState) -> Option<Isometry3<f64>> {
     if let Some(j) = state.current_joint() {
         return Some(j.refinement.positioning_from_acquisition);
+    }
+    if state.settings.mode == crate::refine::RefineMode::Full6Dof {
+        // No closed form for tilted placements: only the refined pose.
+        return None;
     }
     match used_poses(state).as_slice() {
         [] => None,

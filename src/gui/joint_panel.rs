@@ -8,19 +8,41 @@ use super::command::Command;
 use super::result_panel::display_values;
 use super::state::{AppState, JointResult};
 use crate::geometry::Pose;
-use crate::refine::{direction_words, AXES};
+use crate::refine::{direction_words, RefineMode, AXES};
+
+/// The mode choice's labels.
+pub const LEVEL_LABEL: &str = "level (paper)";
+pub const SIXDOF_LABEL: &str = "6-DoF (tilted target)";
 
 /// Whether the section has anything to show.
 pub fn has_joint(state: &AppState) -> bool {
     state.joint.is_some()
-        || state
-            .captures
-            .iter()
-            .any(|c| !c.stale && c.solution().is_some())
+        || state.settings.mode == RefineMode::Full6Dof
+        || state.captures.iter().any(|c| c.loaded.is_some())
 }
 
 pub fn joint_ui(ui: &mut egui::Ui, state: &AppState, commands: &mut Vec<Command>) {
     ui.heading("Joint refinement");
+    ui.horizontal(|ui| {
+        ui.label("mode:");
+        let mode = state.settings.mode;
+        for (m, label, hover) in [
+            (
+                RefineMode::Level,
+                LEVEL_LABEL,
+                "level positioning lidar, horizontal face C: z held, closed form first",
+            ),
+            (
+                RefineMode::Full6Dof,
+                SIXDOF_LABEL,
+                "tilted target placements: all six axes from the rough pose, no closed form",
+            ),
+        ] {
+            if ui.radio(mode == m, label).on_hover_text(hover).clicked() && mode != m {
+                commands.push(Command::SetRefineMode(m));
+            }
+        }
+    });
     let current = state.current_joint();
     ui.horizontal_wrapped(|ui| {
         if state.refining {
@@ -31,8 +53,13 @@ pub fn joint_ui(ui: &mut egui::Ui, state: &AppState, commands: &mut Vec<Command>
                 Some(j) => {
                     if let Err(e) = &j.result {
                         ui.label(RichText::new(e).color(ui.visuals().error_fg_color));
-                        ui.weak("(export and copy use the closed form)");
+                        if state.settings.mode == RefineMode::Level {
+                            ui.weak("(export and copy use the closed form)");
+                        }
                     }
+                }
+                None if state.settings.mode == RefineMode::Full6Dof => {
+                    ui.weak("use at least one loaded and assigned capture");
                 }
                 None => {
                     ui.weak("use at least one solved capture");
@@ -90,6 +117,9 @@ fn pose_sigma_ui(ui: &mut egui::Ui, state: &AppState, j: &JointResult) {
                 ui.end_row();
             }
         });
+    if r.mode == RefineMode::Full6Dof {
+        ui.label("z estimated from tilted placements");
+    }
     if let Some((a, b, rho)) = r.strongest_correlation {
         ui.label(format!(
             "strongest correlation: {} with {}, ρ = {rho:+.2}",
@@ -119,7 +149,7 @@ fn placements_ui(
         .captures
         .iter()
         .enumerate()
-        .filter(|(_, c)| !c.use_in_solve || (!c.stale && c.solution().is_some()))
+        .filter(|(_, c)| !c.use_in_solve || state.joint_candidate(c))
         .collect();
     if solved.is_empty() {
         return;

@@ -76,10 +76,11 @@ impl CalibApp {
             }
             Reply::Refined {
                 generation,
+                mode,
                 inputs,
                 excluded,
                 result,
-            } => self.refined(generation, inputs, excluded, result),
+            } => self.refined(generation, mode, inputs, excluded, result),
             Reply::Rough { path, result } => match result {
                 Ok(rough) => {
                     self.state.rough = Some(rough);

@@ -9,13 +9,13 @@ use nalgebra::Isometry3;
 use super::command::CaptureId;
 use super::worker::{Solved, Views};
 use crate::assign::{
-    check_assignment, AssignParams, AssignmentIssue, AutoAssignment, CheckLimits, DraftAssignment,
-    ScanData,
+    check_assignment, AssignParams, Assignment, AssignmentIssue, AutoAssignment, CheckLimits,
+    DraftAssignment, ScanData,
 };
 use crate::io::capture_dir::LoadedCapture;
 use crate::io::session::{CaptureSource, SessionSettings};
-use crate::pipeline::{Calibration, PipelineSettings};
-use crate::refine::Refinement;
+use crate::pipeline::{Calibration, PipelineSettings, PlacementAnalysis};
+use crate::refine::{RefineMode, Refinement};
 use crate::scan::SensorRole;
 use crate::solve::SolveSettings;
 
@@ -143,6 +143,13 @@ impl CaptureEntry {
         }
     }
 
+    /// The assignment a 6-DoF refinement uses: the shown one when complete,
+    /// else the capture's `assignment.json`; `None` until loaded.
+    pub fn joint_assignment(&self) -> Option<Assignment> {
+        let loaded = self.loaded.as_ref()?;
+        self.draft.complete().or(loaded.assignment)
+    }
+
     /// Re-runs the assignment checks.
     pub fn recheck(&mut self, limits: &CheckLimits) {
         self.issues = match &self.views {
@@ -173,14 +180,18 @@ impl CaptureEntry {
 /// The joint refinement over the used placements, as the core returned it.
 #[derive(Debug, Clone)]
 pub struct JointResult {
-    /// The closed form over the used placements (their order), the seed.
-    pub calibration: Calibration,
+    /// Level mode: the closed form over the used placements (their order), the seed.
+    pub calibration: Option<Calibration>,
+    /// 6-DoF mode: each used capture's directory and analysis (their order).
+    pub analyses: Vec<(PathBuf, PlacementAnalysis)>,
     pub refinement: Refinement,
 }
 
 /// The last joint refinement and what it was run on.
 #[derive(Debug, Clone)]
 pub struct Joint {
+    /// The mode it ran in.
+    pub mode: RefineMode,
     /// The used captures with their solve generation, in list order.
     pub inputs: Vec<(CaptureId, u64)>,
     /// 1-based list numbers of the captures left out.
@@ -264,11 +275,37 @@ impl AppState {
             .filter(|c| c.use_in_solve && !c.stale && c.solution().is_some())
     }
 
-    /// What a joint refinement run now would use.
+    /// What a joint refinement run now would use: in level mode the used
+    /// solved captures with their solve generation; in 6-DoF mode the used
+    /// loaded and assigned captures with a key of their analysis generation
+    /// and assignment.
     pub fn joint_inputs(&self) -> Vec<(CaptureId, u64)> {
-        self.used_captures()
-            .map(|c| (c.id, c.solve_generation))
-            .collect()
+        match self.settings.mode {
+            RefineMode::Level => self
+                .used_captures()
+                .map(|c| (c.id, c.solve_generation))
+                .collect(),
+            RefineMode::Full6Dof => self
+                .captures
+                .iter()
+                .filter(|c| c.use_in_solve)
+                .filter_map(|c| {
+                    let assignment = c.joint_assignment()?;
+                    let text = serde_json::to_string(&assignment).unwrap_or_default();
+                    let mut hasher = std::collections::hash_map::DefaultHasher::new();
+                    std::hash::Hash::hash(&(c.analysis_generation, text), &mut hasher);
+                    Some((c.id, std::hash::Hasher::finish(&hasher)))
+                })
+                .collect(),
+        }
+    }
+
+    /// Whether a capture can take part in the joint refinement (used or not).
+    pub fn joint_candidate(&self, c: &CaptureEntry) -> bool {
+        match self.settings.mode {
+            RefineMode::Level => !c.stale && c.solution().is_some(),
+            RefineMode::Full6Dof => c.joint_assignment().is_some(),
+        }
     }
 
     /// 1-based list numbers of the captures left out of the solve.
@@ -284,8 +321,9 @@ impl AppState {
     /// The joint refinement, if it succeeded on the current inputs.
     pub fn current_joint(&self) -> Option<&Arc<JointResult>> {
         let joint = self.joint.as_ref()?;
-        let current =
-            joint.inputs == self.joint_inputs() && joint.excluded == self.excluded_numbers();
+        let current = joint.mode == self.settings.mode
+            && joint.inputs == self.joint_inputs()
+            && joint.excluded == self.excluded_numbers();
         joint
             .result
             .as_ref()

@@ -102,6 +102,7 @@ pub enum Reply {
     /// The joint refinement over the used captures.
     Refined {
         generation: u64,
+        mode: crate::refine::RefineMode,
         inputs: Vec<(CaptureId, u64)>,
         excluded: Vec<usize>,
         result: Result<Arc<super::state::JointResult>, String>,

@@ -19,6 +19,7 @@ use serde::{Deserialize, Serialize};
 use crate::assign::DraftAssignment;
 use crate::geometry::Pose;
 use crate::io::capture_dir::{load_capture_dir, read_scan_file, LoadedCapture};
+use crate::refine::RefineMode;
 use crate::scan::{Capture, Scan, SensorRole};
 use crate::segment::SegmentParams;
 use crate::solve::ZPolicy;
@@ -172,6 +173,9 @@ pub struct SessionSettings {
     pub segment: SegmentParams,
     pub z: SessionZ,
     pub min_points_per_face: usize,
+    /// The joint refinement's mode: level (the paper's) or 6-DoF (tilted target).
+    #[serde(default)]
+    pub mode: RefineMode,
 }
 
 impl Default for SessionSettings {
@@ -180,6 +184,7 @@ impl Default for SessionSettings {
             segment: SegmentParams::default(),
             z: SessionZ::default(),
             min_points_per_face: crate::solve::SolveSettings::default().min_points_per_face,
+            mode: RefineMode::default(),
         }
     }
 }

@@ -1,0 +1,138 @@
+//! The GUI's 6-DoF mode: on simulated tilted placements (with their
+//! `assignment.json`) the refinement chosen by its label equals the core's
+//! `refine` run as `dual-lidar-calib solve --mode 6dof` does it, z is
+//! estimated, and the export is the full result.
+#![cfg(feature = "gui")]
+
+mod gui_common;
+
+use std::path::{Path, PathBuf};
+
+use dual_lidar_calib::gui::{final_pose, AppOptions};
+use dual_lidar_calib::io::result_file::read_result;
+use dual_lidar_calib::io::session::read_session;
+use dual_lidar_calib::io::{load_capture_dir, read_rough_pose};
+use dual_lidar_calib::pipeline::{analyse_capture, PipelineSettings};
+use dual_lidar_calib::refine::{refine, RefineMode, RefineSettings, Refinement};
+use dual_lidar_calib::sim::{simulate, write_simulation_with, SimConfig, WriteOptions};
+use egui_kittest::kittest::Queryable;
+use gui_common::*;
+
+/// Writes three tilted placements (with their truth assignments) into `dir`.
+fn tilted_captures(dir: &Path) -> Vec<PathBuf> {
+    let sim = simulate(&SimConfig {
+        tilted: true,
+        placements: 3,
+        frames: 20,
+        seed: 3,
+        ..SimConfig::paper()
+    })
+    .unwrap();
+    write_simulation_with(dir, &sim, &WriteOptions { assignments: true }).unwrap();
+    sim.captures.iter().map(|c| dir.join(&c.name)).collect()
+}
+
+/// As `run_full` does it: relaxed tolerances, each `assignment.json`, the
+/// refinement seeded by the rough pose.
+fn direct(dirs: &[PathBuf], rough_file: &Path) -> Refinement {
+    let rough = read_rough_pose(rough_file).unwrap();
+    let settings = PipelineSettings::default();
+    let mut relaxed = settings;
+    relaxed.assign.corner_angle_tolerance_rad = 40f64.to_radians();
+    relaxed.assign.horizontal_tolerance_rad = 45f64.to_radians();
+    let analyses: Vec<_> = dirs
+        .iter()
+        .map(|d| {
+            let loaded = load_capture_dir(d).unwrap();
+            analyse_capture(
+                &loaded.capture,
+                loaded.assignment.as_ref(),
+                &rough,
+                &relaxed,
+            )
+            .unwrap()
+        })
+        .collect();
+    let list: Vec<_> = analyses.iter().collect();
+    refine(
+        &list,
+        &[],
+        &rough,
+        &rough,
+        &RefineSettings {
+            mode: RefineMode::Full6Dof,
+            z: settings.solve.z,
+            estimate_shape: Some(false),
+            ..RefineSettings::default()
+        },
+    )
+    .unwrap()
+}
+
+#[test]
+fn six_dof_mode_matches_the_core_and_exports_the_full_result() {
+    let dir = tempfile::tempdir().unwrap();
+    let dirs = tilted_captures(dir.path());
+    let rough_file = dir.path().join("rough.json");
+    let mut h = harness(AppOptions {
+        rough: Some(rough_file.clone()),
+        ..options(dirs.clone())
+    });
+    settle(&mut h);
+    assert_eq!(app(&h).state().settings.mode, RefineMode::Level);
+    assert!(app(&h).state().current_joint().is_none());
+
+    click(&mut h, "6-DoF (tilted target)");
+    settle(&mut h);
+    assert_eq!(app(&h).state().settings.mode, RefineMode::Full6Dof);
+    let joint = app(&h)
+        .state()
+        .current_joint()
+        .expect("a current 6-DoF refinement")
+        .clone();
+    let got = &joint.refinement;
+    assert_eq!(got.mode, RefineMode::Full6Dof);
+    assert_eq!(got.placements.len(), 3);
+    let want = direct(&dirs, &rough_file);
+    let d = pose_diff(
+        &got.positioning_from_acquisition,
+        &want.positioning_from_acquisition,
+    );
+    assert!(d < 1e-9, "GUI and core 6-DoF refinement differ by {d:e}");
+    assert!(got.sigma[2].is_some(), "z is estimated in 6-DoF mode");
+    assert!(got.sigma.iter().all(|s| s.is_some()), "{:?}", got.sigma);
+    assert!(h
+        .query_by_label("z estimated from tilted placements")
+        .is_some());
+    assert!(h.query_by_label("held").is_none());
+    let pose = final_pose(app(&h).state()).unwrap();
+    assert!(pose_diff(&pose, &want.positioning_from_acquisition) < 1e-12);
+
+    // The export is the full 6-DoF result.
+    let out = dir.path().join("calibration.json");
+    push(
+        &mut h,
+        dual_lidar_calib::gui::Command::ExportResult(out.clone()),
+    );
+    settle(&mut h);
+    let file = read_result(&out).expect("result written");
+    assert_eq!(file.z_source, "estimated");
+    assert!(file.sigma.is_some());
+
+    // The mode is kept in the session.
+    let session = dir.path().join("session.json");
+    push(
+        &mut h,
+        dual_lidar_calib::gui::Command::SaveSession(session.clone()),
+    );
+    settle(&mut h);
+    assert_eq!(
+        read_session(&session).unwrap().settings.mode,
+        RefineMode::Full6Dof
+    );
+
+    // Back to level: no closed-form solve, so nothing to export or copy.
+    click(&mut h, "level (paper)");
+    settle(&mut h);
+    assert!(app(&h).state().current_joint().is_none());
+}
