@@ -82,14 +82,7 @@ fn pose_sigma_ui(ui: &mut egui::Ui, state: &AppState, j: &JointResult) {
     let rough = state
         .rough
         .map(|p| display_values(&Pose::from_isometry(&p)));
-    let names = [
-        "x (mm)",
-        "y (mm)",
-        "z (mm)",
-        "roll (°)",
-        "pitch (°)",
-        "yaw (°)",
-    ];
+    let names = super::result_panel::POSE_ROWS;
     egui::Grid::new("joint_pose")
         .num_columns(4)
         .striped(true)

@@ -24,16 +24,19 @@ pub fn display_values(pose: &Pose) -> [f64; 6] {
     ]
 }
 
+/// Row labels of the pose tables (display units).
+pub const POSE_ROWS: [&str; 6] = [
+    "x (mm)",
+    "y (mm)",
+    "z (mm)",
+    "roll (°)",
+    "pitch (°)",
+    "yaw (°)",
+];
+
 /// Rough, calibrated and change, row by row.
 pub fn pose_table_ui(ui: &mut egui::Ui, id: &str, rough: &Pose, result: &Pose) {
-    let names = [
-        "x (mm)",
-        "y (mm)",
-        "z (mm)",
-        "roll (°)",
-        "pitch (°)",
-        "yaw (°)",
-    ];
+    let names = POSE_ROWS;
     let (r, m) = (display_values(rough), display_values(result));
     egui::Grid::new(id)
         .num_columns(4)
