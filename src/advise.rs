@@ -17,8 +17,8 @@ use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use crate::refine::{pose_vector, RefineMode, AXES};
 use crate::sim::{
     bound_from_beams, effective_sigma_m, fewest_ordered_beams, label_target,
-    target_corners_in_target, BeamSet, CramerRao, SensorModel, Simulation, MIN_BEAMS_PER_ROLE,
-    POSITIONING_HEIGHT_M, PROP_CLEARANCE_M, ROOM_X_M, ROOM_Y_M,
+    target_corners_in_target, target_inside_room_walls, BeamSet, CramerRao, SensorModel,
+    Simulation, MIN_BEAMS_PER_ROLE, POSITIONING_HEIGHT_M, PROP_CLEARANCE_M,
 };
 use crate::{Error, Result};
 
@@ -303,19 +303,25 @@ fn usable_beams(
             return None;
         }
     }
-    if setup.clutter {
-        let margin = 0.1;
-        let inside = target_corners_in_target().iter().all(|c| {
-            let p = pose * c;
-            p.x > ROOM_X_M.0 + margin
-                && p.x < ROOM_X_M.1 - margin
-                && p.y > ROOM_Y_M.0 + margin
-                && p.y < ROOM_Y_M.1 - margin
-        });
-        if !inside {
-            return None;
-        }
+    if setup.clutter && !target_inside_room_walls(pose) {
+        return None;
     }
+    let (set, p, a) = cast_set(setup, pose, positioning_from_acquisition);
+    let fewest = fewest_ordered_beams(&p, &a)?;
+    (fewest >= setup.min_beams_per_role).then_some((set, fewest))
+}
+
+/// The target at `pose` ray-cast by both lidars: its labelled beams and
+/// the per-beam face labels of each lidar.
+fn cast_set(
+    setup: &AdviceSetup,
+    pose: &Isometry3<f64>,
+    positioning_from_acquisition: &Isometry3<f64>,
+) -> (
+    BeamSet,
+    Vec<Option<crate::assign::Role>>,
+    Vec<Option<crate::assign::Role>>,
+) {
     let (p, a) = label_target(
         pose,
         &setup.positioning,
@@ -323,19 +329,14 @@ fn usable_beams(
         positioning_from_acquisition,
         setup.clutter,
     );
-    let fewest = fewest_ordered_beams(&p.faces, &a.faces)?;
-    (fewest >= setup.min_beams_per_role).then(|| {
-        (
-            BeamSet::from_labels(
-                *pose,
-                &setup.positioning,
-                &p.faces,
-                &setup.acquisition,
-                &a.faces,
-            ),
-            fewest,
-        )
-    })
+    let set = BeamSet::from_labels(
+        *pose,
+        &setup.positioning,
+        &p.faces,
+        &setup.acquisition,
+        &a.faces,
+    );
+    (set, p.faces, a.faces)
 }
 
 /// The bound of the current placements (ray-cast as `next_placement` does);
@@ -367,20 +368,7 @@ fn current_sets(
         .iter()
         .enumerate()
         .map(|(j, pose)| {
-            let (p, a) = label_target(
-                pose,
-                &setup.positioning,
-                &setup.acquisition,
-                positioning_from_acquisition,
-                setup.clutter,
-            );
-            let set = BeamSet::from_labels(
-                *pose,
-                &setup.positioning,
-                &p.faces,
-                &setup.acquisition,
-                &a.faces,
-            );
+            let (set, _, _) = cast_set(setup, pose, positioning_from_acquisition);
             if set.positioning.is_empty() || set.acquisition.is_empty() {
                 Err(Error::InvalidInput(format!(
                     "placement {}: neither lidar's beams reach the target at its estimated pose",

@@ -343,10 +343,7 @@ pub fn efficient_error(sim: &Simulation, mode: RefineMode, shape: bool) -> Resul
     let (problem, state) = problem_at_truth(
         &sim.positioning_from_acquisition,
         &beams,
-        [
-            effective_sigma_m(&sim.positioning),
-            effective_sigma_m(&sim.acquisition),
-        ],
+        model_sigmas_m(sim),
         frames,
         mode,
         shape,
@@ -360,6 +357,14 @@ pub fn efficient_error(sim: &Simulation, mode: RefineMode, shape: bool) -> Resul
         error[i] = step[k];
     }
     Ok(error)
+}
+
+/// The sensor models' per-frame noise `[positioning, acquisition]` (m).
+fn model_sigmas_m(sim: &Simulation) -> [f64; 2] {
+    [
+        effective_sigma_m(&sim.positioning),
+        effective_sigma_m(&sim.acquisition),
+    ]
 }
 
 /// The Cramér–Rao bound of a simulation's extrinsic: every labelled beam of
@@ -381,10 +386,7 @@ pub fn cramer_rao_bound(
     bound_from_beams(
         &sim.positioning_from_acquisition,
         &beams,
-        [
-            effective_sigma_m(&sim.positioning),
-            effective_sigma_m(&sim.acquisition),
-        ],
+        model_sigmas_m(sim),
         frames,
         mode,
         shape,

@@ -33,9 +33,9 @@ pub use cramer_rao::{
 pub use placement::{
     fewest_ordered_beams, label_target, labelled_scan, labels_in_order, paper_placements, propped,
     role_counts, role_of, scan_line_distance_at_m, scan_line_distance_m, target_corners_in_target,
-    LabelledScan, TargetPlacement, BEYOND_SCAN_LINE_M, COMFORTABLE_BEAMS_PER_ROLE,
-    COMFORTABLE_TRIES, MAX_BEARING_RAD, MAX_PLACEMENT_TRIES, MAX_YAW_OFFSET_RAD,
-    MIN_BEAMS_PER_ROLE, PROP_CLEARANCE_M, TILT_RANGE_RAD,
+    target_inside_room_walls, LabelledScan, TargetPlacement, BEYOND_SCAN_LINE_M,
+    COMFORTABLE_BEAMS_PER_ROLE, COMFORTABLE_TRIES, MAX_BEARING_RAD, MAX_PLACEMENT_TRIES,
+    MAX_YAW_OFFSET_RAD, MIN_BEAMS_PER_ROLE, PROP_CLEARANCE_M, TILT_RANGE_RAD,
 };
 pub use raycast::{cast, cast_scan, intersect, Hit};
 pub use rig::{

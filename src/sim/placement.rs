@@ -34,6 +34,18 @@ pub const BEYOND_SCAN_LINE_M: (f64, f64) = (0.15, 0.50);
 /// Clearance (m) between the target and the room walls.
 const ROOM_MARGIN_M: f64 = 0.1;
 
+/// Every corner of the target at `world_from_target` lies at least 0.1 m
+/// inside the simulated room's walls (in x and y).
+pub fn target_inside_room_walls(world_from_target: &Isometry3<f64>) -> bool {
+    target_corners_in_target().iter().all(|c| {
+        let p = world_from_target * c;
+        p.x > ROOM_X_M.0 + ROOM_MARGIN_M
+            && p.x < ROOM_X_M.1 - ROOM_MARGIN_M
+            && p.y > ROOM_Y_M.0 + ROOM_MARGIN_M
+            && p.y < ROOM_Y_M.1 - ROOM_MARGIN_M
+    })
+}
+
 /// Where the target stands: the vertex at `distance_m` and `bearing_rad` from
 /// `P` (horizontally, in `P`'s frame), the corner turned counter-clockwise
 /// by `yaw_offset_rad` from facing `P`. A level target stands on the floor
@@ -167,15 +179,11 @@ impl TargetPlacement {
         }
         let w = self.world_from_target();
         let floor = -POSITIONING_HEIGHT_M;
-        let inside = target_corners_in_target().iter().all(|c| {
-            let p = w * c;
-            p.x > ROOM_X_M.0 + ROOM_MARGIN_M
-                && p.x < ROOM_X_M.1 - ROOM_MARGIN_M
-                && p.y > ROOM_Y_M.0 + ROOM_MARGIN_M
-                && p.y < ROOM_Y_M.1 - ROOM_MARGIN_M
-                && p.z >= floor - FLOOR_TOLERANCE_M
-                && p.z < floor + CEILING_HEIGHT_M - ROOM_MARGIN_M
-        });
+        let inside = target_inside_room_walls(&w)
+            && target_corners_in_target().iter().all(|c| {
+                let p = w * c;
+                p.z >= floor - FLOOR_TOLERANCE_M && p.z < floor + CEILING_HEIGHT_M - ROOM_MARGIN_M
+            });
         if !inside {
             return Err(crate::Error::InvalidInput(format!(
                 "target placement {self:?} puts the target outside the simulated room (or through its floor)"
