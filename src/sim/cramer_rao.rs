@@ -7,16 +7,15 @@
 //! The simulator's target frame is the refinement's (`refine/model.rs`):
 //! origin at the vertex on face C, face A the plane `y = 0` (normal `+e2`),
 //! face B `x = 0` (`+e1`), face C `z = 0` (`+e3`), the normals toward the
-//! lidars; `world_from_target` is `positioning_from_target`.
+//! lidars; a capture's `positioning_from_target` is the target pose (its
+//! `world_from_target` too, unless `Realism` tilts `P`).
 
 use nalgebra::{DMatrix, Isometry3, Matrix6};
 
+use super::cramer_rao_offsets::{fisher, offset_bound_from, BoundOptions, FisherInput};
 use super::{SensorModel, SimCapture, Simulation, RANGE_RESOLUTION_M};
 use crate::assign::Role;
-use crate::refine::{
-    free_slots, pose_vector, predicted_range, Face, Observation, Problem, RefineMode, Slot, State,
-    TargetShape,
-};
+use crate::refine::{Face, RefineMode};
 use crate::scan::{AveragedScan, SensorRole};
 use crate::{Error, Result};
 
@@ -125,13 +124,19 @@ fn face_of(role: Role) -> Face {
 /// and the variance of the 1 mm rounding, `sqrt(σ² + q²/12)` (0.03 % more
 /// than σ for the paper's lidars).
 pub fn effective_sigma_m(model: &SensorModel) -> f64 {
-    (model.sigma_m.powi(2) + RANGE_RESOLUTION_M.powi(2) / 12.0).sqrt()
+    effective_sigma_from_m(model.sigma_m)
+}
+
+/// A per-frame Gaussian range noise `sigma_m` (m) with the variance of the
+/// 1 mm rounding added: `sqrt(σ² + q²/12)`.
+pub fn effective_sigma_from_m(sigma_m: f64) -> f64 {
+    (sigma_m.powi(2) + RANGE_RESOLUTION_M.powi(2) / 12.0).sqrt()
 }
 
 /// The labelled beams of a simulated capture (truth labels, true target pose).
 pub fn labelled_beams(sim: &Simulation, capture: &SimCapture) -> BeamSet {
     BeamSet::from_labels(
-        capture.world_from_target,
+        capture.positioning_from_target,
         &sim.positioning,
         &capture.positioning_faces,
         &sim.acquisition,
@@ -139,95 +144,8 @@ pub fn labelled_beams(sim: &Simulation, capture: &SimCapture) -> BeamSet {
     )
 }
 
-/// Measured mean range and frame count of a beam, if it is to be used.
-type Measured<'a> = &'a dyn Fn(usize, SensorRole, usize) -> Option<(f64, u32)>;
-
-/// The refinement's problem at the true state over the beams: noise-free
-/// ranges (or `measured` ones) and `sigma / sqrt(frames)` per beam.
-fn problem_at_truth(
-    positioning_from_acquisition: &Isometry3<f64>,
-    beams: &[BeamSet],
-    sigma_m: [f64; 2],
-    frames: usize,
-    mode: RefineMode,
-    shape: bool,
-    measured: Option<Measured>,
-) -> Result<(Problem, State)> {
-    if beams.is_empty() || frames == 0 {
-        return Err(Error::InvalidInput(
-            "the Cramér–Rao bound needs a placement and a frame".into(),
-        ));
-    }
-    if !sigma_m.iter().all(|s| s.is_finite() && *s > 0.0) {
-        return Err(Error::InvalidInput(format!(
-            "the Cramér–Rao bound needs positive range noise, got {sigma_m:?}"
-        )));
-    }
-    let normals = TargetShape::default().normals();
-    let mut observations = Vec::new();
-    for (j, set) in beams.iter().enumerate() {
-        for (sensor, list, pose, sigma) in [
-            (
-                SensorRole::Positioning,
-                &set.positioning,
-                Isometry3::identity(),
-                sigma_m[0],
-            ),
-            (
-                SensorRole::Acquisition,
-                &set.acquisition,
-                *positioning_from_acquisition,
-                sigma_m[1],
-            ),
-        ] {
-            for beam in list {
-                let exact = predicted_range(
-                    &pose,
-                    &set.positioning_from_target,
-                    &normals,
-                    beam.face,
-                    beam.bearing_rad,
-                )
-                .filter(|r| r.is_finite() && *r > 0.0);
-                let (range_m, samples) = match measured {
-                    None => match exact {
-                        Some(r) => (r, frames as u32),
-                        None => continue,
-                    },
-                    Some(f) => match (exact, f(j, sensor, beam.index)) {
-                        (Some(_), Some(m)) => m,
-                        _ => continue,
-                    },
-                };
-                observations.push(Observation {
-                    placement: j,
-                    sensor,
-                    face: beam.face,
-                    bearing_rad: beam.bearing_rad,
-                    range_m,
-                    sigma_m: sigma / f64::from(samples.max(1)).sqrt(),
-                });
-            }
-        }
-    }
-    let state = State {
-        extrinsic: pose_vector(positioning_from_acquisition),
-        targets: beams
-            .iter()
-            .map(|b| pose_vector(&b.positioning_from_target))
-            .collect(),
-        shape: [0.0; 3],
-    };
-    let problem = Problem {
-        observations,
-        free: free_slots(mode, beams.len(), shape),
-        loss_scale: 3.0,
-    };
-    Ok((problem, state))
-}
-
 /// The inverse of the information, refused when some direction is not determined.
-fn invert(
+pub(super) fn invert(
     information: &DMatrix<f64>,
     placements: usize,
     mode: RefineMode,
@@ -250,24 +168,14 @@ fn invert(
         })
 }
 
-/// `(column, axis)` of the free extrinsic axes.
-fn extrinsic_columns(free: &[Slot]) -> Vec<(usize, usize)> {
-    free.iter()
-        .enumerate()
-        .filter_map(|(k, s)| match s {
-            Slot::Extrinsic(i) => Some((k, *i)),
-            _ => None,
-        })
-        .collect()
-}
-
 /// The bound for placements `beams` around the extrinsic
 /// `positioning_from_acquisition` (the truth), each beam's mean over
 /// `frames` frames with per-frame noise `sigma_m = [positioning,
 /// acquisition]` (m). The free parameters are those of the refinement in
 /// `mode` (`refine::free_slots`), the target shape free when `shape`. The
 /// Fisher information is `JᵀJ` of the normalised range residuals at the true
-/// state with the noise-free ranges; its inverse's extrinsic block is the bound.
+/// state with the noise-free ranges (`cramer_rao_offsets::fisher`, square
+/// target); its inverse's extrinsic block is the bound.
 pub fn bound_from_beams(
     positioning_from_acquisition: &Isometry3<f64>,
     beams: &[BeamSet],
@@ -276,36 +184,40 @@ pub fn bound_from_beams(
     mode: RefineMode,
     shape: bool,
 ) -> Result<CramerRao> {
-    let (problem, state) = problem_at_truth(
+    check_sigmas(sigma_m)?;
+    let sigma = |_: usize, sensor: SensorRole, _: usize| sigma_m[sensor_index(sensor)];
+    let f = fisher(&FisherInput {
         positioning_from_acquisition,
         beams,
-        sigma_m,
+        sigma_m: &sigma,
+        measured: None,
+        face_angle_error_rad: [0.0; 3],
         frames,
         mode,
         shape,
-        None,
-    )?;
-    let information = problem.normal_equations(&state, false, f64::INFINITY).h;
-    let inverse = invert(&information, beams.len(), mode, shape)?;
-    let mut covariance = Matrix6::zeros();
-    let mut estimated = [false; 6];
-    let cols = extrinsic_columns(&problem.free);
-    for &(k, i) in &cols {
-        estimated[i] = true;
-        for &(l, m) in &cols {
-            covariance[(i, m)] = inverse[(k, l)];
-        }
-    }
-    let sigma = std::array::from_fn(|i| estimated[i].then(|| covariance[(i, i)].max(0.0).sqrt()));
-    Ok(CramerRao {
-        covariance,
-        sigma,
-        estimated,
-        mode,
+        range_offsets: false,
+    })?;
+    let options = BoundOptions {
         shape,
-        observations: problem.observations.len(),
-        placements: beams.len(),
-    })
+        range_offsets: false,
+        per_beam_sigma: false,
+        ..BoundOptions::new(frames, mode)
+    };
+    Ok(offset_bound_from(&f, beams.len(), &options)?.extrinsic)
+}
+
+fn sensor_index(sensor: SensorRole) -> usize {
+    usize::from(sensor == SensorRole::Acquisition)
+}
+
+fn check_sigmas(sigma_m: [f64; 2]) -> Result<()> {
+    if sigma_m.iter().all(|s| s.is_finite() && *s > 0.0) {
+        Ok(())
+    } else {
+        Err(Error::InvalidInput(format!(
+            "the Cramér–Rao bound needs positive range noise, got {sigma_m:?}"
+        )))
+    }
 }
 
 /// The error of the efficient estimator on a noisy simulation: one
@@ -314,7 +226,8 @@ pub fn bound_from_beams(
 /// noise. It is linear in the noise, so its covariance is the bound itself
 /// (`cramer_rao_bound`): paired with an estimator's error on the same run it
 /// is a control variate that takes most of the sampling noise out of a
-/// Monte-Carlo RMSE / bound ratio. `[x, y, z, roll, pitch, yaw]`, zero for held axes.
+/// Monte-Carlo RMSE / bound ratio. `[x, y, z, roll, pitch, yaw]`, zero for
+/// held axes. The model is the refinement's (square target, no offsets).
 pub fn efficient_error(sim: &Simulation, mode: RefineMode, shape: bool) -> Result<[f64; 6]> {
     let beams: Vec<BeamSet> = sim
         .captures
@@ -332,7 +245,7 @@ pub fn efficient_error(sim: &Simulation, mode: RefineMode, shape: bool) -> Resul
         })
         .collect();
     let measured = |j: usize, sensor: SensorRole, beam: usize| -> Option<(f64, u32)> {
-        let scan = &averaged[j][usize::from(sensor == SensorRole::Acquisition)];
+        let scan = &averaged.get(j)?[sensor_index(sensor)];
         let r = *scan.mean_ranges_m.get(beam)?;
         r.is_finite().then(|| (r, scan.samples[beam]))
     };
@@ -340,20 +253,24 @@ pub fn efficient_error(sim: &Simulation, mode: RefineMode, shape: bool) -> Resul
         .captures
         .first()
         .map_or(1, |c| c.capture.positioning.frames.len());
-    let (problem, state) = problem_at_truth(
-        &sim.positioning_from_acquisition,
-        &beams,
-        model_sigmas_m(sim),
+    let sigma_m = model_sigmas_m(sim);
+    check_sigmas(sigma_m)?;
+    let sigma = |_: usize, sensor: SensorRole, _: usize| sigma_m[sensor_index(sensor)];
+    let f = fisher(&FisherInput {
+        positioning_from_acquisition: &sim.positioning_from_acquisition,
+        beams: &beams,
+        sigma_m: &sigma,
+        measured: Some(&measured),
+        face_angle_error_rad: [0.0; 3],
         frames,
         mode,
         shape,
-        Some(&measured),
-    )?;
-    let normal = problem.normal_equations(&state, false, f64::INFINITY);
-    let inverse = invert(&normal.h, beams.len(), mode, shape)?;
-    let step = -(inverse * normal.g);
+        range_offsets: false,
+    })?;
+    let inverse = invert(&f.information, beams.len(), mode, shape)?;
+    let step = inverse * &f.gradient;
     let mut error = [0.0; 6];
-    for (k, i) in extrinsic_columns(&problem.free) {
+    for (k, i) in f.extrinsic_columns() {
         error[i] = step[k];
     }
     Ok(error)
@@ -396,6 +313,7 @@ pub fn cramer_rao_bound(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::refine::{predicted_range, TargetShape};
     use crate::sim::{paper_placements, simulate, SimConfig};
 
     fn paper(frames: usize) -> Simulation {

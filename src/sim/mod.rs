@@ -1,24 +1,37 @@
 //! The paper's "simulation platform": ray-cast lidars in a room with the target.
 //!
-//! World = the positioning lidar's frame `P` (level; x forward, y left, z up),
-//! floor at `z = -0.35 m`. The acquisition lidar sits at the true
-//! `positioning_from_acquisition`. Each placement of the corner target is one
-//! static capture: every beam is cast once noise-free (which also gives its
-//! truth label), then each frame adds Gaussian range noise and 1 mm rounding.
+//! World = the room: z up along the vertical, floor at `z = -0.35 m`,
+//! origin at the positioning lidar `P`, which is level (world = `P`'s frame:
+//! x forward, y left, z up) unless `SimConfig::realism` tilts it (then `P`
+//! stands at `Simulation::world_from_positioning`). The acquisition lidar
+//! sits at the true `positioning_from_acquisition` in `P`'s frame. Each
+//! placement of the corner target is one static capture: every beam is
+//! cast once (which also gives its truth label), then each frame adds
+//! Gaussian range noise and 1 mm rounding. `Realism` adds the effects of a
+//! real rig (range offset and scale, beam footprint with mixed pixels,
+//! incidence-dependent noise, `P` tilt, target face-angle errors), all off
+//! by default.
 //! Placements are level (on the floor) or, with `SimConfig::tilted`, tilted
 //! about two axes and propped clear of the floor, for the 6-DoF solve.
 //! `cramer_rao_bound` gives the bound of the joint refinement for a
 //! simulation; `monte_carlo` runs the refinement against it.
 
 mod cramer_rao;
+mod cramer_rao_offsets;
+mod footprint;
 pub mod monte_carlo;
 mod placement;
 mod raycast;
+mod realism;
 mod rig;
 mod scene;
 mod sensor;
 mod write;
 
+#[cfg(test)]
+mod footprint_tests;
+#[cfg(test)]
+mod realism_tests;
 #[cfg(test)]
 mod tests;
 
@@ -27,8 +40,15 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
 pub use cramer_rao::{
-    bound_from_beams, cramer_rao_bound, effective_sigma_m, efficient_error, labelled_beams, Beam,
-    BeamSet, CramerRao,
+    bound_from_beams, cramer_rao_bound, effective_sigma_from_m, effective_sigma_m, efficient_error,
+    labelled_beams, Beam, BeamSet, CramerRao,
+};
+pub use cramer_rao_offsets::{
+    bound_from_beams_with, cramer_rao_bound_with, BeamSigma, BoundOptions, OffsetBound,
+};
+pub use footprint::{
+    cast_sensor, footprint_grid, frames_of, measure_beam, BeamReturn, Echo, SensorCast,
+    FOOTPRINT_SPAN, SUBRAYS_PER_AXIS,
 };
 pub use placement::{
     fewest_ordered_beams, label_target, labelled_scan, labels_in_order, paper_placements, propped,
@@ -37,15 +57,20 @@ pub use placement::{
     COMFORTABLE_BEAMS_PER_ROLE, COMFORTABLE_TRIES, MAX_BEARING_RAD, MAX_PLACEMENT_TRIES,
     MAX_YAW_OFFSET_RAD, MIN_BEAMS_PER_ROLE, PROP_CLEARANCE_M, TILT_RANGE_RAD,
 };
-pub use raycast::{cast, cast_scan, intersect, Hit};
+pub use raycast::{cast, cast_rect, cast_scan, intersect, surface_seen, Hit};
+pub use realism::{
+    incidence_noise_factor, MixedPixel, Realism, RealismLimits, INCIDENCE_NOISE_MAX_FACTOR,
+    REALISM_STREAM,
+};
 pub use rig::{
     paper_rough_error, paper_truth_pose, perturbed, random_rough_error, random_truth,
     ROUGH_ROTATION_ERROR_RAD, ROUGH_TRANSLATION_ERROR_M,
 };
 pub use scene::{
-    board_top_z_m, platform_boxes, room_rects, target_rects_in_target, world_from_target, Aabb,
-    Face, Rect, Scene, Surface, BOARD_SIDE_M, BOARD_THICKNESS_M, CEILING_HEIGHT_M,
-    POSITIONING_HEIGHT_M, ROOM_X_M, ROOM_Y_M, WALL_HEIGHT_M, WALL_WIDTH_M,
+    board_top_z_m, platform_boxes, room_rects, target_rects_closed, target_rects_in_target,
+    target_rects_with_shape, world_from_target, Aabb, Face, Rect, Scene, Surface, BOARD_SIDE_M,
+    BOARD_THICKNESS_M, CEILING_HEIGHT_M, EDGE_OVERLAP_M, POSITIONING_HEIGHT_M, ROOM_X_M, ROOM_Y_M,
+    WALL_HEIGHT_M, WALL_WIDTH_M,
 };
 pub use sensor::{round_to_resolution, SensorModel, RANGE_RESOLUTION_M};
 pub use write::{
@@ -54,7 +79,7 @@ pub use write::{
 };
 
 use crate::assign::Role;
-use crate::scan::{Capture, Scan, ScanFrame, SensorRole};
+use crate::scan::{Capture, SensorRole};
 use crate::{Error, Result};
 
 /// What to simulate.
@@ -89,6 +114,11 @@ pub struct SimConfig {
     /// The automatic assignment assumes a level target: write the truth
     /// assignment with the captures (`WriteOptions::assignments`).
     pub tilted: bool,
+    /// The effects of a real rig the solver does not model; all off by
+    /// default. They do not change the draws of the rig, rough pose and
+    /// placements (placements are checked for beams per face with the
+    /// ideal rig), so the same seed gives the same scene with and without them.
+    pub realism: Realism,
 }
 
 impl SimConfig {
@@ -108,6 +138,7 @@ impl SimConfig {
             rough: None,
             target_placements: None,
             tilted: false,
+            realism: Realism::default(),
         }
     }
 }
@@ -125,8 +156,23 @@ pub struct SimCapture {
     pub acquisition_faces: Vec<Option<Role>>,
     /// Where the target stood.
     pub placement: TargetPlacement,
-    /// The target frame (origin at the vertex on face C, x along A, y along B, z up).
+    /// The target frame (origin at the vertex on face C, x along A, y along
+    /// B, z up) in the world (the room; = `P`'s frame unless `P` is tilted).
     pub world_from_target: Isometry3<f64>,
+    /// The target frame in the positioning lidar's frame (what a solve
+    /// estimates): `world_from_positioning⁻¹ * world_from_target`, exactly
+    /// `world_from_target` when `P` is level.
+    pub positioning_from_target: Isometry3<f64>,
+    /// Per positioning beam, its per-frame range noise (m, before rounding;
+    /// the model's sigma unless incidence noise is on; NaN for no return).
+    pub positioning_sigma_m: Vec<f64>,
+    /// Per acquisition beam, likewise.
+    pub acquisition_sigma_m: Vec<f64>,
+    /// Per positioning beam, whether its footprint covered more than one
+    /// surface (a mixed pixel; always `false` without the footprint).
+    pub positioning_mixed: Vec<bool>,
+    /// Per acquisition beam, likewise.
+    pub acquisition_mixed: Vec<bool>,
 }
 
 impl SimCapture {
@@ -153,6 +199,10 @@ pub struct Simulation {
     pub noise: bool,
     /// Whether the room and platform were in the scene.
     pub clutter: bool,
+    /// The real-rig effects in force.
+    pub realism: Realism,
+    /// `P`'s pose in the room (`Realism::world_from_positioning`; identity when level).
+    pub world_from_positioning: Isometry3<f64>,
 }
 
 /// Runs the simulator. Deterministic in `config.seed`; the placements and
@@ -161,6 +211,7 @@ pub struct Simulation {
 pub fn simulate(config: &SimConfig) -> Result<Simulation> {
     config.positioning.validate()?;
     config.acquisition.validate()?;
+    config.realism.validate()?;
     if config.frames == 0 {
         return Err(Error::InvalidInput(
             "simulate needs at least one frame".into(),
@@ -180,8 +231,9 @@ pub fn simulate(config: &SimConfig) -> Result<Simulation> {
     };
     check_pose(&truth, "true pose")?;
     check_pose(&rough, "rough pose")?;
+    let world_from_positioning = config.realism.world_from_positioning();
     if config.clutter {
-        let sensor_origin = truth * nalgebra::Point3::origin();
+        let sensor_origin = world_from_positioning * (truth * nalgebra::Point3::origin());
         for b in platform_boxes() {
             if b.contains(&nalgebra::Point3::origin()) || b.contains(&sensor_origin) {
                 return Err(Error::InvalidInput(format!(
@@ -234,6 +286,8 @@ pub fn simulate(config: &SimConfig) -> Result<Simulation> {
         acquisition: config.acquisition.clone(),
         noise: config.noise,
         clutter: config.clutter,
+        realism: config.realism,
+        world_from_positioning,
     })
 }
 
@@ -255,65 +309,69 @@ fn simulate_capture(
     index: usize,
     placement: TargetPlacement,
 ) -> SimCapture {
+    let realism = &config.realism;
     let world_from_target = placement.world_from_target();
-    let scene = Scene::new(&world_from_target, config.clutter);
-    let p = labelled_scan(
+    let scene = Scene::for_realism(&world_from_target, config.clutter, realism);
+    let world_from_positioning = realism.world_from_positioning();
+    let level = realism.positioning_tilt_rad == [0.0; 2];
+    let (world_from_acquisition, positioning_from_target) = if level {
+        (*truth, world_from_target)
+    } else {
+        (
+            world_from_positioning * truth,
+            world_from_positioning.inverse() * world_from_target,
+        )
+    };
+    let p = cast_sensor(
         &scene,
         &config.positioning,
         SensorRole::Positioning,
-        &Isometry3::identity(),
+        &world_from_positioning,
+        realism,
     );
-    let a = labelled_scan(&scene, &config.acquisition, SensorRole::Acquisition, truth);
+    let a = cast_sensor(
+        &scene,
+        &config.acquisition,
+        SensorRole::Acquisition,
+        &world_from_acquisition,
+        realism,
+    );
     let mut noise_rng = ChaCha8Rng::seed_from_u64(config.seed);
     noise_rng.set_stream(index as u64 + 1);
     let positioning = frames_of(
         &config.positioning,
         SensorRole::Positioning,
-        &p.ranges_m,
-        config,
+        &p.returns,
+        realism,
+        config.frames,
+        config.noise,
         &mut noise_rng,
     );
     let acquisition = frames_of(
         &config.acquisition,
         SensorRole::Acquisition,
-        &a.ranges_m,
-        config,
+        &a.returns,
+        realism,
+        config.frames,
+        config.noise,
         &mut noise_rng,
     );
+    let sigmas = |c: &SensorCast| c.returns.iter().map(BeamReturn::sigma_m).collect();
+    let mixed = |c: &SensorCast| c.returns.iter().map(|b| b.mixed).collect();
     SimCapture {
         name: format!("placement_{}", index + 1),
         capture: Capture {
             positioning,
             acquisition,
         },
+        positioning_sigma_m: sigmas(&p),
+        acquisition_sigma_m: sigmas(&a),
+        positioning_mixed: mixed(&p),
+        acquisition_mixed: mixed(&a),
         positioning_faces: p.faces,
         acquisition_faces: a.faces,
         placement,
         world_from_target,
-    }
-}
-
-fn frames_of(
-    model: &SensorModel,
-    sensor: SensorRole,
-    exact_m: &[f64],
-    config: &SimConfig,
-    rng: &mut ChaCha8Rng,
-) -> Scan {
-    let frames = (0..config.frames)
-        .map(|k| ScanFrame {
-            stamp_s: Some(k as f64 * model.frame_period_s),
-            angle_min_rad: model.angle_min_rad,
-            angle_increment_rad: model.angle_increment_rad,
-            range_min_m: model.range_min_m,
-            range_max_m: model.range_max_m,
-            ranges_m: model.measure(exact_m, config.noise, rng),
-            intensities: None,
-        })
-        .collect();
-    Scan {
-        sensor: Some(sensor),
-        model: Some(model.model.clone()),
-        frames,
+        positioning_from_target,
     }
 }

@@ -34,25 +34,34 @@ pub fn intersect(rect: &Rect, origin: &Point3<f64>, dir: &Vector3<f64>) -> Optio
         .then_some(t)
 }
 
-/// The nearest hit of a unit ray in the scene.
-pub fn cast(scene: &Scene, origin: &Point3<f64>, dir: &Vector3<f64>) -> Option<Hit> {
-    let mut best: Option<(f64, &Rect)> = None;
-    for rect in &scene.rects {
+/// The nearest hit of a unit ray in the scene: its distance (m) and the
+/// index of the rectangle hit in `scene.rects` (the first of equally near ones).
+pub fn cast_rect(scene: &Scene, origin: &Point3<f64>, dir: &Vector3<f64>) -> Option<(f64, usize)> {
+    let mut best: Option<(f64, usize)> = None;
+    for (k, rect) in scene.rects.iter().enumerate() {
         if let Some(t) = intersect(rect, origin, dir) {
             if best.is_none_or(|(bt, _)| t < bt) {
-                best = Some((t, rect));
+                best = Some((t, k));
             }
         }
     }
-    best.map(|(t, rect)| {
-        let surface = match rect.surface {
-            Surface::Target(face) if rect.normal.dot(dir) < 0.0 => Surface::Target(face),
-            _ => Surface::Clutter,
-        };
-        Hit {
-            range_m: t,
-            surface,
-        }
+    best
+}
+
+/// What a ray along `dir` sees of `rect`: its target face from the front,
+/// clutter otherwise (a target face seen from behind counts as clutter).
+pub fn surface_seen(rect: &Rect, dir: &Vector3<f64>) -> Surface {
+    match rect.surface {
+        Surface::Target(face) if rect.normal.dot(dir) < 0.0 => Surface::Target(face),
+        _ => Surface::Clutter,
+    }
+}
+
+/// The nearest hit of a unit ray in the scene.
+pub fn cast(scene: &Scene, origin: &Point3<f64>, dir: &Vector3<f64>) -> Option<Hit> {
+    cast_rect(scene, origin, dir).map(|(t, k)| Hit {
+        range_m: t,
+        surface: surface_seen(&scene.rects[k], dir),
     })
 }
 

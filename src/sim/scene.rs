@@ -1,8 +1,13 @@
 //! The simulated world: bounded rectangles for the target's three faces, the
-//! room and the platform body. World = the positioning lidar's frame `P`
-//! (level; x forward, y left, z up), floor at `z = -POSITIONING_HEIGHT_M`.
+//! room and the platform body. World = the room (z up along the vertical,
+//! floor at `z = -POSITIONING_HEIGHT_M`, origin at the positioning lidar);
+//! it is the positioning lidar's frame `P` unless `Realism` tilts `P`
+//! (`realism.rs`).
 
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
+
+use super::realism::{rotation_between, Realism};
+use crate::refine::TargetShape;
 
 /// Height of the positioning lidar above the floor (m): the floor is at `z = -0.35`.
 pub const POSITIONING_HEIGHT_M: f64 = 0.35;
@@ -223,6 +228,58 @@ pub fn target_rects_in_target() -> Vec<Rect> {
     ]
 }
 
+/// How far (m) faces A and B reach past their common vertical edge when the
+/// edge is closed (`target_rects_closed`): hidden behind the other face,
+/// they only plug the zero-width crack that rays exactly along the edge
+/// (a beam's footprint always has some) would otherwise pass through.
+pub const EDGE_OVERLAP_M: f64 = 0.002;
+
+/// The target in its own frame with its faces off square by
+/// `face_angle_error_rad = [ab, ac, bc]` (rad, the convention of
+/// `refine::TargetShape`): faces A and C turned about the vertex (the
+/// target origin) by the minimal rotation that takes their normals `+y`,
+/// `+z` to `TargetShape::normals()`; face B and the board edges unchanged.
+/// Exactly `target_rects_in_target()` when all three are zero.
+pub fn target_rects_with_shape(face_angle_error_rad: &[f64; 3]) -> Vec<Rect> {
+    target_rects_closed(face_angle_error_rad, false)
+}
+
+/// `target_rects_with_shape`, with faces A and B reaching `EDGE_OVERLAP_M`
+/// past the A|B edge (behind each other) when `close_edge`.
+pub fn target_rects_closed(face_angle_error_rad: &[f64; 3], close_edge: bool) -> Vec<Rect> {
+    let mut rects = target_rects_in_target();
+    if close_edge {
+        for rect in &mut rects {
+            let back = match rect.surface {
+                Surface::Target(Face::A) => -Vector3::x(),
+                Surface::Target(Face::B) => -Vector3::y(),
+                _ => continue,
+            };
+            // Grow the rectangle by the overlap on its vertex side only.
+            let (axis, half) = if rect.u.dot(&back).abs() > 0.5 {
+                (rect.u, &mut rect.half_u)
+            } else {
+                (rect.v, &mut rect.half_v)
+            };
+            *half += 0.5 * EDGE_OVERLAP_M;
+            rect.centre += 0.5 * EDGE_OVERLAP_M * back.dot(&axis).signum() * axis;
+        }
+    }
+    if face_angle_error_rad.iter().all(|e| *e == 0.0) {
+        return rects;
+    }
+    let [n_a, _, n_c] = TargetShape::from_array(*face_angle_error_rad).normals();
+    for rect in &mut rects {
+        let turn = match rect.surface {
+            Surface::Target(Face::A) => rotation_between(&Vector3::y(), &n_a),
+            Surface::Target(Face::C) => rotation_between(&Vector3::z(), &n_c),
+            _ => continue,
+        };
+        *rect = rect.transformed(&Isometry3::from_parts(Translation3::identity(), turn));
+    }
+    rects
+}
+
 /// Everything a ray can hit.
 #[derive(Debug, Clone)]
 pub struct Scene {
@@ -234,7 +291,40 @@ pub struct Scene {
 impl Scene {
     /// The target at `world_from_target`, with the room and platform when `clutter`.
     pub fn new(world_from_target: &Isometry3<f64>, clutter: bool) -> Self {
-        let mut rects: Vec<Rect> = target_rects_in_target()
+        Scene::with_shape(world_from_target, clutter, &[0.0; 3])
+    }
+
+    /// `Scene::new` with the target's faces off square by
+    /// `face_angle_error_rad` (`target_rects_with_shape`).
+    pub fn with_shape(
+        world_from_target: &Isometry3<f64>,
+        clutter: bool,
+        face_angle_error_rad: &[f64; 3],
+    ) -> Self {
+        Scene::build(world_from_target, clutter, face_angle_error_rad, false)
+    }
+
+    /// The scene of a simulation with `realism`: the target's faces off
+    /// square by its face-angle errors, and the A|B edge closed
+    /// (`target_rects_closed`) when the footprint is on or the faces are
+    /// off square; exactly `Scene::new` otherwise.
+    pub fn for_realism(
+        world_from_target: &Isometry3<f64>,
+        clutter: bool,
+        realism: &Realism,
+    ) -> Self {
+        let errors = &realism.face_angle_error_rad;
+        let close = realism.footprint || errors.iter().any(|e| *e != 0.0);
+        Scene::build(world_from_target, clutter, errors, close)
+    }
+
+    fn build(
+        world_from_target: &Isometry3<f64>,
+        clutter: bool,
+        face_angle_error_rad: &[f64; 3],
+        close_edge: bool,
+    ) -> Self {
+        let mut rects: Vec<Rect> = target_rects_closed(face_angle_error_rad, close_edge)
             .iter()
             .map(|r| r.transformed(world_from_target))
             .collect();

@@ -1,11 +1,17 @@
-//! Sensor models: beam layout, range limits and range noise of the two lidars.
+//! Sensor models: beam layout, range limits, range noise and beam footprint
+//! of the two lidars.
 
 use rand::RngExt;
 use rand_distr::StandardNormal;
 
+use super::realism::MixedPixel;
+
 /// Range quantisation of both simulated sensors (m): they report whole
 /// millimetres (`round_to_resolution`).
 pub const RANGE_RESOLUTION_M: f64 = 0.001;
+
+/// Largest beam divergence a sensor model may have (rad, about 5.7°).
+pub const MAX_BEAM_DIVERGENCE_RAD: f64 = 0.1;
 
 /// A 2D lidar as the simulator sees it: where its beams point, which ranges
 /// it reports, and how noisy they are.
@@ -27,10 +33,21 @@ pub struct SensorModel {
     pub sigma_m: f64,
     /// Time between frames (s), for the frame stamps.
     pub frame_period_s: f64,
+    /// Full divergence of the beam (rad): the cone's full angle at the
+    /// 1/e² intensity edge. Used only with `Realism::footprint`; a thin ray otherwise.
+    pub beam_divergence_rad: f64,
+    /// What the lidar returns when its footprint covers several surfaces
+    /// (with `Realism::footprint`).
+    pub mixed_pixel: MixedPixel,
 }
 
 impl SensorModel {
     /// SICK LMS111: 270° in 0.5° steps (541 beams), 0.5–20 m, σ = 12 mm, 50 Hz.
+    /// Beam divergence 15 mrad (0.86°): the LMS1xx operating instructions
+    /// (SICK 8012471, §3.6.2) give the spot diameter as the distance times
+    /// 0.015 rad plus 8 mm; the 8 mm exit diameter is not modelled (the cone
+    /// starts at the optical centre). A pulsed time-of-flight lidar: mixed
+    /// pixels flip (`MixedPixel::Flip`).
     pub fn lms111() -> Self {
         let step = 0.5_f64.to_radians();
         SensorModel {
@@ -42,11 +59,17 @@ impl SensorModel {
             range_max_m: 20.0,
             sigma_m: 0.012,
             frame_period_s: 0.02,
+            beam_divergence_rad: 0.015,
+            mixed_pixel: MixedPixel::Flip,
         }
     }
 
     /// Hokuyo URG-04LX-UG01: steps 44..=725 of 1024 per turn, step 384 straight
     /// ahead (682 beams, about 240°), 0.02–5.6 m, σ = 10 mm, 10 Hz.
+    /// Beam divergence 10 mrad (0.57°): Hokuyo's specification gives a beam
+    /// diameter under 20 mm at 2 m and at most 40 mm at 4 m. An
+    /// amplitude-modulated phase-shift lidar: mixed pixels average
+    /// (`MixedPixel::Average`).
     pub fn urg04lx_ug01() -> Self {
         let step = 2.0 * std::f64::consts::PI / 1024.0;
         SensorModel {
@@ -58,6 +81,8 @@ impl SensorModel {
             range_max_m: 5.6,
             sigma_m: 0.010,
             frame_period_s: 0.1,
+            beam_divergence_rad: 0.010,
+            mixed_pixel: MixedPixel::Average,
         }
     }
 
@@ -83,13 +108,15 @@ impl SensorModel {
             && self.sigma_m.is_finite()
             && self.sigma_m >= 0.0
             && self.frame_period_s.is_finite()
-            && self.frame_period_s >= 0.0;
+            && self.frame_period_s >= 0.0
+            && self.beam_divergence_rad.is_finite()
+            && (0.0..=MAX_BEAM_DIVERGENCE_RAD).contains(&self.beam_divergence_rad);
         if ok {
             Ok(())
         } else {
             Err(crate::Error::InvalidInput(format!(
                 "sensor model {:?} is not usable (needs beams, a positive angle step, \
-                 0 <= range_min < range_max, sigma >= 0)",
+                 0 <= range_min < range_max, sigma >= 0, beam divergence within 0..0.1 rad)",
                 self.model
             )))
         }

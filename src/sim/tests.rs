@@ -5,6 +5,7 @@ use nalgebra::{Isometry3, Point3, Vector3};
 use super::*;
 use crate::geometry::Pose;
 use crate::scan::json::to_json_string;
+use crate::scan::ScanFrame;
 
 fn config(seed: u64, paper: bool, noise: bool, frames: usize, placements: usize) -> SimConfig {
     SimConfig {

@@ -7,6 +7,7 @@ use nalgebra::Isometry3;
 use serde::{Deserialize, Serialize};
 
 use super::placement::TargetPlacement;
+use super::realism::{MixedPixel, Realism};
 use super::{SimCapture, Simulation};
 use crate::assign::{Assignment, BearingWindow, Role};
 use crate::geometry::{isometry_from_matrix, matrix_from_isometry, Pose};
@@ -23,6 +24,28 @@ struct TruthFile {
     rpy: [f64; 3],
     seed: u64,
     placements: Vec<PlacementFile>,
+    /// Absent in truth files written before the realism effects: all off.
+    #[serde(default)]
+    realism: RealismFile,
+    /// Absent before the realism effects: the identity.
+    #[serde(default)]
+    world_from_positioning: Option<[[f64; 4]; 4]>,
+}
+
+/// The realism in force, with the sensors' footprint parameters.
+#[derive(Serialize, Deserialize, Default)]
+#[serde(default)]
+struct RealismFile {
+    range_offset_m: [f64; 2],
+    range_scale: [f64; 2],
+    footprint: bool,
+    incidence_noise: bool,
+    positioning_tilt_rad: [f64; 2],
+    face_angle_error_rad: [f64; 3],
+    /// `[positioning, acquisition]` full beam divergence (rad).
+    beam_divergence_rad: [f64; 2],
+    /// `[positioning, acquisition]`.
+    mixed_pixel: [MixedPixel; 2],
 }
 
 #[derive(Serialize, Deserialize)]
@@ -38,6 +61,9 @@ struct PlacementFile {
     #[serde(default)]
     height_m: f64,
     world_from_target: [[f64; 4]; 4],
+    /// Absent before the realism effects: `world_from_target`.
+    #[serde(default)]
+    positioning_from_target: Option<[[f64; 4]; 4]>,
     positioning_faces: Vec<Option<Role>>,
     acquisition_faces: Vec<Option<Role>>,
 }
@@ -55,6 +81,15 @@ pub struct Truth {
     pub seed: u64,
     /// One entry per capture directory.
     pub placements: Vec<TruthPlacement>,
+    /// The real-rig effects in force (all off for files written before them).
+    pub realism: Realism,
+    /// Full beam divergence `[positioning, acquisition]` (rad) of the
+    /// sensor models (used only with `realism.footprint`; zero in old files).
+    pub beam_divergence_rad: [f64; 2],
+    /// Mixed-pixel behaviour `[positioning, acquisition]` of the sensor models.
+    pub mixed_pixel: [MixedPixel; 2],
+    /// `P`'s pose in the room (identity unless `realism` tilts it).
+    pub world_from_positioning: Isometry3<f64>,
 }
 
 /// The truth of one capture.
@@ -64,8 +99,11 @@ pub struct TruthPlacement {
     pub capture: String,
     /// Where the target stood.
     pub placement: TargetPlacement,
-    /// The target frame in the world (= positioning) frame.
+    /// The target frame in the world (the room; = the positioning frame
+    /// unless `P` is tilted).
     pub world_from_target: Isometry3<f64>,
+    /// The target frame in the positioning lidar's frame (what a solve estimates).
+    pub positioning_from_target: Isometry3<f64>,
     /// Per positioning beam, the face hit (`None`: clutter or no return).
     pub positioning_faces: Vec<Option<Role>>,
     /// Per acquisition beam, likewise.
@@ -92,10 +130,25 @@ pub fn truth_to_json(sim: &Simulation) -> String {
                 tilt_pitch_rad: c.placement.tilt_pitch_rad,
                 height_m: c.placement.height_m,
                 world_from_target: matrix_from_isometry(&c.world_from_target),
+                positioning_from_target: Some(matrix_from_isometry(&c.positioning_from_target)),
                 positioning_faces: c.positioning_faces.clone(),
                 acquisition_faces: c.acquisition_faces.clone(),
             })
             .collect(),
+        realism: RealismFile {
+            range_offset_m: sim.realism.range_offset_m,
+            range_scale: sim.realism.range_scale,
+            footprint: sim.realism.footprint,
+            incidence_noise: sim.realism.incidence_noise,
+            positioning_tilt_rad: sim.realism.positioning_tilt_rad,
+            face_angle_error_rad: sim.realism.face_angle_error_rad,
+            beam_divergence_rad: [
+                sim.positioning.beam_divergence_rad,
+                sim.acquisition.beam_divergence_rad,
+            ],
+            mixed_pixel: [sim.positioning.mixed_pixel, sim.acquisition.mixed_pixel],
+        },
+        world_from_positioning: Some(matrix_from_isometry(&sim.world_from_positioning)),
     };
     // Plain numbers, strings and nulls: serialising cannot fail.
     serde_json::to_string(&file).unwrap_or_default()
@@ -200,6 +253,12 @@ pub fn read_truth(path: &Path) -> Result<Truth> {
             let world_from_target = isometry_from_matrix(&p.world_from_target).map_err(|m| {
                 Error::format(path, format!("{}: world_from_target: {m}", p.capture))
             })?;
+            let positioning_from_target = match &p.positioning_from_target {
+                None => world_from_target,
+                Some(m) => isometry_from_matrix(m).map_err(|m| {
+                    Error::format(path, format!("{}: positioning_from_target: {m}", p.capture))
+                })?,
+            };
             Ok(TruthPlacement {
                 capture: p.capture,
                 placement: TargetPlacement {
@@ -211,17 +270,39 @@ pub fn read_truth(path: &Path) -> Result<Truth> {
                     height_m: p.height_m,
                 },
                 world_from_target,
+                positioning_from_target,
                 positioning_faces: p.positioning_faces,
                 acquisition_faces: p.acquisition_faces,
             })
         })
         .collect::<Result<Vec<_>>>()?;
+    let world_from_positioning = match &file.world_from_positioning {
+        None => Isometry3::identity(),
+        Some(m) => isometry_from_matrix(m)
+            .map_err(|m| Error::format(path, format!("world_from_positioning: {m}")))?,
+    };
+    let r = &file.realism;
+    let realism = Realism {
+        range_offset_m: r.range_offset_m,
+        range_scale: r.range_scale,
+        footprint: r.footprint,
+        incidence_noise: r.incidence_noise,
+        positioning_tilt_rad: r.positioning_tilt_rad,
+        face_angle_error_rad: r.face_angle_error_rad,
+    };
+    realism
+        .validate()
+        .map_err(|e| Error::format(path, format!("realism: {e}")))?;
     Ok(Truth {
         positioning_from_acquisition,
         xyz: file.xyz,
         rpy: file.rpy,
         seed: file.seed,
         placements,
+        realism,
+        beam_divergence_rad: r.beam_divergence_rad,
+        mixed_pixel: r.mixed_pixel,
+        world_from_positioning,
     })
 }
 
