@@ -7,7 +7,9 @@ use std::time::Instant;
 use anyhow::Context;
 
 use dual_lidar_calib::geometry::Pose;
-use dual_lidar_calib::sim::{simulate, write_simulation_with, SimConfig, WriteOptions};
+use dual_lidar_calib::sim::{
+    simulate, write_simulation_with, Realism, RealismLimits, SimConfig, WriteOptions,
+};
 
 /// Arguments of `simulate`.
 #[derive(Debug, clap::Args)]
@@ -42,10 +44,118 @@ pub struct SimulateArgs {
     /// Write each capture's assignment.json from the truth labels (implied by --tilted).
     #[arg(long)]
     pub assignments: bool,
+    /// Draw the effects of a real rig from the seed, as a skeptical tester
+    /// would: each lidar's range offset uniform within
+    /// ±--realistic-offset-max, the positioning lidar --realistic-tilt-deg
+    /// off level about a random axis, each target face angle
+    /// --realistic-face-error-deg off square, beam footprint with mixed
+    /// pixels and incidence-dependent noise on. The explicit flags below
+    /// override single effects.
+    #[arg(long)]
+    pub realistic: bool,
+    /// Bound of the drawn range offsets with --realistic (m).
+    #[arg(long, value_name = "M", default_value_t = 0.010)]
+    pub realistic_offset_max: f64,
+    /// Tilt of the positioning lidar drawn with --realistic (degrees).
+    #[arg(long, value_name = "DEG", default_value_t = 0.1)]
+    pub realistic_tilt_deg: f64,
+    /// Face-angle error drawn with --realistic (degrees, each face, random sign).
+    #[arg(long, value_name = "DEG", default_value_t = 0.1)]
+    pub realistic_face_error_deg: f64,
+    /// Constant range offset of the positioning lidar (m; reported = true + offset).
+    #[arg(long, value_name = "M", allow_negative_numbers = true)]
+    pub range_offset_positioning: Option<f64>,
+    /// Constant range offset of the acquisition lidar (m).
+    #[arg(long, value_name = "M", allow_negative_numbers = true)]
+    pub range_offset_acquisition: Option<f64>,
+    /// Range scale error of the positioning lidar (e.g. 0.003: +3 mm per m).
+    #[arg(long, value_name = "S", allow_negative_numbers = true)]
+    pub range_scale_positioning: Option<f64>,
+    /// Range scale error of the acquisition lidar.
+    #[arg(long, value_name = "S", allow_negative_numbers = true)]
+    pub range_scale_acquisition: Option<f64>,
+    /// Tilt of the positioning lidar against the vertical: roll,pitch (degrees).
+    #[arg(
+        long,
+        value_name = "R,P",
+        value_delimiter = ',',
+        allow_hyphen_values = true
+    )]
+    pub positioning_tilt_deg: Option<Vec<f64>>,
+    /// The target's face-angle errors ab,ac,bc (degrees; refine::TargetShape's
+    /// convention: ab tilts n_A toward n_B, ac n_A toward n_C, bc n_C toward n_B).
+    #[arg(
+        long,
+        value_name = "AB,AC,BC",
+        value_delimiter = ',',
+        allow_hyphen_values = true
+    )]
+    pub face_angle_error_deg: Option<Vec<f64>>,
+    /// Beams as cones of the sensors' divergence, with mixed pixels
+    /// (LMS111: flip between surfaces, URG-04LX: average).
+    #[arg(long)]
+    pub footprint: bool,
+    /// Range noise growing with the incidence angle (sigma / cos, at most 4x).
+    #[arg(long)]
+    pub incidence_noise: bool,
+}
+
+impl SimulateArgs {
+    /// The realism these arguments ask for: drawn from the seed with
+    /// `--realistic`, then each explicit flag applied over it.
+    pub fn realism(&self) -> anyhow::Result<Realism> {
+        let mut realism = if self.realistic {
+            let limits = RealismLimits {
+                range_offset_m: self.realistic_offset_max,
+                positioning_tilt_rad: self.realistic_tilt_deg.to_radians(),
+                face_angle_error_rad: self.realistic_face_error_deg.to_radians(),
+                ..RealismLimits::default()
+            };
+            for (name, v) in [
+                ("--realistic-offset-max", limits.range_offset_m),
+                ("--realistic-tilt-deg", limits.positioning_tilt_rad),
+                ("--realistic-face-error-deg", limits.face_angle_error_rad),
+            ] {
+                anyhow::ensure!(
+                    v.is_finite() && v >= 0.0,
+                    "{name} must be a finite number >= 0"
+                );
+            }
+            Realism::for_seed(self.seed, &limits)
+        } else {
+            Realism::default()
+        };
+        if let Some(v) = self.range_offset_positioning {
+            realism.range_offset_m[0] = v;
+        }
+        if let Some(v) = self.range_offset_acquisition {
+            realism.range_offset_m[1] = v;
+        }
+        if let Some(v) = self.range_scale_positioning {
+            realism.range_scale[0] = v;
+        }
+        if let Some(v) = self.range_scale_acquisition {
+            realism.range_scale[1] = v;
+        }
+        if let Some(v) = &self.positioning_tilt_deg {
+            anyhow::ensure!(v.len() == 2, "--positioning-tilt-deg takes R,P");
+            realism.positioning_tilt_rad = [v[0].to_radians(), v[1].to_radians()];
+        }
+        if let Some(v) = &self.face_angle_error_deg {
+            anyhow::ensure!(v.len() == 3, "--face-angle-error-deg takes AB,AC,BC");
+            realism.face_angle_error_rad =
+                [v[0].to_radians(), v[1].to_radians(), v[2].to_radians()];
+        }
+        realism.footprint |= self.footprint;
+        realism.incidence_noise |= self.incidence_noise;
+        realism.validate()?;
+        Ok(realism)
+    }
 }
 
 /// Runs the simulator, writes the directory and prints a summary.
 pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
+    let realism = args.realism()?;
     let config = SimConfig {
         seed: args.seed,
         frames: args.frames,
@@ -54,6 +164,7 @@ pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
         noise: !args.noise_free,
         clutter: !args.no_clutter,
         tilted: args.tilted,
+        realism,
         ..SimConfig::paper()
     };
     let options = WriteOptions {
@@ -91,6 +202,24 @@ pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
         &Pose::from_isometry(&sim.positioning_from_acquisition),
     );
     show("rough pose", &Pose::from_isometry(&sim.rough));
+    let effects = sim.realism.describe();
+    if effects.is_empty() {
+        println!("real-rig effects: none (the ideal simulator)");
+    } else {
+        println!("real-rig effects:");
+        for line in effects {
+            println!("  {line}");
+        }
+        if sim.realism.footprint {
+            println!(
+                "  beam divergence: positioning {:.1} mrad ({:?}), acquisition {:.1} mrad ({:?})",
+                sim.positioning.beam_divergence_rad * 1e3,
+                sim.positioning.mixed_pixel,
+                sim.acquisition.beam_divergence_rad * 1e3,
+                sim.acquisition.mixed_pixel
+            );
+        }
+    }
     for capture in &sim.captures {
         let p = capture.placement;
         let counts = capture
