@@ -101,9 +101,9 @@ const CASES: &[Case] = &[
         &["missing field", "angle_increment"],
     ),
     case(
-        "negative_increment",
-        "negative_increment/acquisition.json",
-        &["angle_increment must be positive", "-0.1"],
+        "zero_increment",
+        "zero_increment/acquisition.json",
+        &["angle_increment must be non-zero", "got 0"],
     ),
     case(
         "swapped_files",

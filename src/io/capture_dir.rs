@@ -97,7 +97,10 @@ fn load_role(dir: &Path, role: SensorRole) -> Result<Scan> {
     Ok(scan)
 }
 
-/// Reads a scan file, JSON or CSV by its extension.
+/// Reads a scan file, JSON or CSV by its extension. Both parsers normalise
+/// a clockwise driver's scan (negative `angle_increment`: beams reversed so
+/// the step is positive, [`Scan::normalised`]); it is done once more here,
+/// a no-op then, so that no scan leaves this loader un-normalised.
 pub fn read_scan_file(path: &Path) -> Result<Scan> {
     let extension = path
         .extension()
@@ -107,9 +110,10 @@ pub fn read_scan_file(path: &Path) -> Result<Scan> {
             let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
             let text = text.strip_prefix('\u{feff}').unwrap_or(&text);
             json::parse_scan_json(text)
+                .map(Scan::normalised)
                 .map_err(|message| Error::format(path, with_json_hint(text, message)))
         }
-        Some("csv") => crate::scan::csv::read_scan_csv(path),
+        Some("csv") => crate::scan::csv::read_scan_csv(path).map(Scan::normalised),
         _ => Err(Error::format(
             path,
             "unknown scan file type (expected a .json or .csv file)",
@@ -317,6 +321,24 @@ mod tests {
             with_json_hint(text, err.clone()),
             format!("{err} (the file ends early: truncated?)")
         );
+    }
+
+    #[test]
+    fn clockwise_scans_load_normalised() {
+        // The POS and ACQ beams as a clockwise driver writes them.
+        let pos_cw = r#"{"sensor": "positioning", "frames": [{"angle_min": 0.2,
+            "angle_increment": -0.1, "ranges": [1.2, 1.1, 1.0], "intensities": [3, 2, 1]}]}"#;
+        let acq_cw = "# sensor: acquisition\n0,-0.05,-0.05,,,2.1,2.0\n";
+        let dir = dir_with(&[("positioning.json", pos_cw), ("acquisition.csv", acq_cw)]);
+        let loaded = load_capture_dir(dir.path()).unwrap().capture;
+        let p = &loaded.positioning.frames[0];
+        assert!(p.angle_min_rad.abs() < 1e-12);
+        assert!((p.angle_increment_rad - 0.1).abs() < 1e-15);
+        assert_eq!(p.ranges_m, vec![1.0, 1.1, 1.2]);
+        assert_eq!(p.intensities, Some(vec![1.0, 2.0, 3.0]));
+        let a = &loaded.acquisition.frames[0];
+        assert!((a.angle_min_rad + 0.1).abs() < 1e-12);
+        assert_eq!(a.ranges_m, vec![2.0, 2.1]);
     }
 
     #[test]

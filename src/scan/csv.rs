@@ -12,6 +12,8 @@
 //! range that is empty, `0`, `nan`, `inf` or outside [range_min, range_max]
 //! is no return; an empty stamp is no stamp, an empty range_min is 0 and an
 //! empty range_max is unbounded. Intensities are not part of this format.
+//! A clockwise driver's negative `angle_increment` is normalised on reading
+//! (beams reversed, see [`Scan::normalised`]).
 
 use std::path::Path;
 
@@ -72,7 +74,8 @@ pub fn parse_scan_csv(text: &str) -> std::result::Result<Scan, String> {
         sensor,
         model,
         frames,
-    };
+    }
+    .normalised();
     scan.validate().map_err(|e| e.to_string())?;
     Ok(scan)
 }
@@ -375,7 +378,7 @@ mod tests {
 
     #[test]
     fn scan_validation_runs() {
-        assert!(error("0,0,-0.1,,,1,2\n").contains("angle_increment must be positive"));
+        assert!(error("0,0,0,,,1,2\n").contains("angle_increment must be non-zero"));
         assert!(error("0,0,0.1,,,0,,nan\n").contains("no valid returns"));
         assert!(error("0,0,0.1,,,1,2\n0,0.5,0.1,,,1,2\n").contains("other beam angles"));
     }

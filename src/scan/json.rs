@@ -3,6 +3,8 @@
 //! "angle_min": -2.356, "angle_increment": 0.008727, "range_min": 0.5,
 //! "range_max": 20.0, "ranges": [...], "intensities": [...]}]}`.
 //! A range that is 0, null, non-finite or outside [range_min, range_max] is no return.
+//! A clockwise driver's negative `angle_increment` is normalised on reading
+//! (beams reversed, see [`Scan::normalised`]).
 
 use std::path::Path;
 
@@ -73,7 +75,8 @@ pub fn parse_scan_json(text: &str) -> std::result::Result<Scan, String> {
         sensor: file.sensor,
         model: file.model,
         frames,
-    };
+    }
+    .normalised();
     scan.validate().map_err(|e| e.to_string())?;
     Ok(scan)
 }

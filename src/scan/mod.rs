@@ -3,9 +3,15 @@
 
 mod average;
 pub mod csv;
+mod edges;
 pub mod json;
+mod modes;
+pub mod noise;
+pub mod static_check;
 
-pub use average::{AveragedScan, ScanPoint};
+pub use average::{AverageParams, AveragedScan, BeamCounts, BeamStatus, ScanPoint};
+pub use noise::NoiseModel;
+pub use static_check::{check_static, StaticParams, StaticReport};
 
 use serde::{Deserialize, Serialize};
 
@@ -66,6 +72,26 @@ impl ScanFrame {
             .filter(|&i| self.valid_range_m(i).is_some())
             .count()
     }
+
+    /// Puts a frame from a clockwise driver (negative `angle_increment`)
+    /// into this crate's convention: beams (and intensities) reversed so
+    /// that the increment is positive and `angle_min_rad` is the smallest
+    /// bearing. Every beam keeps its bearing and range; only its index
+    /// changes (`i` becomes `n - 1 - i`). A frame with a positive (or
+    /// non-finite, or zero) increment is left as it is, for `Scan::validate`
+    /// to judge.
+    pub fn normalise(&mut self) {
+        let n = self.ranges_m.len();
+        if !(self.angle_increment_rad < 0.0) || n == 0 {
+            return;
+        }
+        self.angle_min_rad += (n - 1) as f64 * self.angle_increment_rad;
+        self.angle_increment_rad = -self.angle_increment_rad;
+        self.ranges_m.reverse();
+        if let Some(intensities) = &mut self.intensities {
+            intensities.reverse();
+        }
+    }
 }
 
 /// All frames one lidar recorded during a static capture.
@@ -77,6 +103,39 @@ pub struct Scan {
 }
 
 impl Scan {
+    /// The scan with every frame in this crate's convention (positive
+    /// bearing step, beam 0 at the smallest bearing; see
+    /// [`ScanFrame::normalise`]). The file readers call it before
+    /// validating, so clockwise drivers' scans load like any other.
+    pub fn normalised(mut self) -> Scan {
+        self.normalise();
+        self
+    }
+
+    /// In-place form of [`Scan::normalised`].
+    pub fn normalise(&mut self) {
+        for frame in &mut self.frames {
+            frame.normalise();
+        }
+    }
+
+    /// Time between the first and the last frame stamp (s), when at least
+    /// two frames carry a finite stamp.
+    pub fn duration_s(&self) -> Option<f64> {
+        let stamps: Vec<f64> = self
+            .frames
+            .iter()
+            .filter_map(|f| f.stamp_s)
+            .filter(|s| s.is_finite())
+            .collect();
+        if stamps.len() < 2 {
+            return None;
+        }
+        let lo = stamps.iter().copied().fold(f64::INFINITY, f64::min);
+        let hi = stamps.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        Some(hi - lo)
+    }
+
     /// Checks what averaging needs: at least one frame, every frame with the
     /// same beams (count, first angle, increment) and at least one valid return.
     pub fn validate(&self) -> crate::Result<()> {
@@ -88,8 +147,10 @@ impl Scan {
             return Err(crate::Error::InvalidInput("frame 0 has no ranges".into()));
         }
         if !(first.angle_increment_rad.is_finite() && first.angle_increment_rad > 0.0) {
+            // Readers normalise clockwise scans first, so only a zero or
+            // non-finite step (or an un-normalised scan) gets here.
             return Err(crate::Error::InvalidInput(format!(
-                "frame 0: angle_increment must be positive, got {}",
+                "frame 0: angle_increment must be non-zero and finite (positive once normalised), got {}",
                 first.angle_increment_rad
             )));
         }
@@ -132,4 +193,77 @@ impl Scan {
 pub struct Capture {
     pub positioning: Scan,
     pub acquisition: Scan,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn frame(angle_min_rad: f64, angle_increment_rad: f64, ranges: Vec<f64>) -> ScanFrame {
+        ScanFrame {
+            stamp_s: Some(0.0),
+            angle_min_rad,
+            angle_increment_rad,
+            range_min_m: 0.0,
+            range_max_m: f64::INFINITY,
+            intensities: Some(ranges.iter().map(|r| r * 100.0).collect()),
+            ranges_m: ranges,
+        }
+    }
+
+    #[test]
+    fn a_clockwise_frame_is_reversed_keeping_each_beams_bearing() {
+        let cw = frame(0.2, -0.1, vec![2.0, 2.1, f64::NAN, 2.3]);
+        let mut ccw = cw.clone();
+        ccw.normalise();
+        assert!((ccw.angle_min_rad - -0.1).abs() < 1e-15);
+        assert_eq!(ccw.angle_increment_rad, 0.1);
+        for i in 0..4 {
+            let j = 3 - i;
+            assert!((ccw.bearing_rad(j) - cw.bearing_rad(i)).abs() < 1e-15);
+            assert_eq!(ccw.valid_range_m(j), cw.valid_range_m(i));
+            let (a, b) = (
+                &ccw.intensities.as_ref().unwrap()[j],
+                &cw.intensities.as_ref().unwrap()[i],
+            );
+            assert!(a == b || (a.is_nan() && b.is_nan()));
+        }
+        let again = ccw.clone();
+        ccw.normalise();
+        assert_eq!(ccw.ranges_m.len(), again.ranges_m.len());
+        assert_eq!(ccw.angle_min_rad, again.angle_min_rad, "idempotent");
+        let scan = Scan {
+            sensor: None,
+            model: None,
+            frames: vec![cw.clone(), cw],
+        }
+        .normalised();
+        assert!(scan.validate().is_ok());
+        assert!(scan.frames.iter().all(|f| f.angle_increment_rad > 0.0));
+    }
+
+    #[test]
+    fn a_zero_step_is_still_refused() {
+        let scan = Scan {
+            sensor: None,
+            model: None,
+            frames: vec![frame(0.0, 0.0, vec![1.0])],
+        }
+        .normalised();
+        let err = scan.validate().unwrap_err().to_string();
+        assert!(err.contains("angle_increment must be non-zero"), "{err}");
+    }
+
+    #[test]
+    fn duration_spans_the_stamps() {
+        let mut frames = vec![frame(0.0, 0.1, vec![1.0]); 3];
+        frames[1].stamp_s = Some(0.5);
+        frames[2].stamp_s = Some(0.25);
+        let scan = Scan {
+            sensor: None,
+            model: None,
+            frames,
+        };
+        assert_eq!(scan.duration_s(), Some(0.5));
+    }
 }
