@@ -371,6 +371,24 @@ mod realism {
             .output()
             .unwrap();
         assert!(String::from_utf8_lossy(&plain.stdout).contains("real-rig effects: none"));
+        let out = dir.path().join("tilted");
+        let run = bin()
+            .args([
+                "simulate",
+                "--paper",
+                "--tilted",
+                "--no-assignments",
+                "--placements",
+                "1",
+                "--frames",
+                "1",
+                "--out",
+            ])
+            .arg(&out)
+            .output()
+            .unwrap();
+        assert!(run.status.success());
+        assert!(!out.join("placement_1").join("assignment.json").exists());
         let bad = bin()
             .args(["simulate", "--positioning-tilt-deg", "1", "--out"])
             .arg(dir.path().join("bad"))

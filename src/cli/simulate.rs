@@ -44,6 +44,10 @@ pub struct SimulateArgs {
     /// Write each capture's assignment.json from the truth labels (implied by --tilted).
     #[arg(long)]
     pub assignments: bool,
+    /// Write no assignment.json even with --tilted (for testing the
+    /// automatic assignment on tilted captures).
+    #[arg(long, conflicts_with = "assignments")]
+    pub no_assignments: bool,
     /// Draw the effects of a real rig from the seed, as a skeptical tester
     /// would: each lidar's range offset uniform within
     /// ±--realistic-offset-max, the positioning lidar --realistic-tilt-deg
@@ -168,7 +172,7 @@ pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
         ..SimConfig::paper()
     };
     let options = WriteOptions {
-        assignments: args.assignments || args.tilted,
+        assignments: (args.assignments || args.tilted) && !args.no_assignments,
     };
     let started = Instant::now();
     let sim = simulate(&config).context("simulation failed")?;
