@@ -425,6 +425,14 @@ impl AveragedScan {
         self.angle_min_rad + beam as f64 * self.angle_increment_rad
     }
 
+    /// Beams one footprint covers in this scan, `ceil(divergence / step)`
+    /// (≥ 1): what the edge filter drops on the far side of a jump. Half of
+    /// it, rounded up, is how many beams at a face's end a concave crease
+    /// (where no range jump shows) mixes with the neighbouring face.
+    pub fn footprint_beams(&self) -> usize {
+        self.params.footprint_beams(self.angle_increment_rad)
+    }
+
     /// The used averaged beams as points, in beam order.
     pub fn points(&self) -> Vec<ScanPoint> {
         self.mean_ranges_m
