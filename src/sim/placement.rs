@@ -47,12 +47,13 @@ pub fn target_inside_room_walls(world_from_target: &Isometry3<f64>) -> bool {
 }
 
 /// Where the target stands: the vertex at `distance_m` and `bearing_rad` from
-/// `P` (horizontally, in `P`'s frame), the corner turned counter-clockwise
+/// `P` (horizontally, in the world: the room, which is `P`'s frame unless
+/// `Realism` tilts `P`), the corner turned counter-clockwise
 /// by `yaw_offset_rad` from facing `P`. A level target stands on the floor
 /// (vertex on the board top); a tilted one is turned by `tilt_roll_rad` about
 /// its own x axis (face A's bottom edge) and then by `tilt_pitch_rad` about
 /// its own y axis (face B's bottom edge), and propped `height_m` above the
-/// level board-top height, so its pose in `P` is
+/// level board-top height, so its pose in the world (`world_from_target`) is
 /// `[x, y, board_top + height, tilt_roll, tilt_pitch, yaw]` (REP-103).
 /// The tilt fields default to zero (a level target on the floor).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]

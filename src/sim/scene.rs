@@ -164,7 +164,8 @@ pub fn room_rects() -> Vec<Rect> {
     room.faces().to_vec()
 }
 
-/// The pose of the target frame in the world: origin at the vertex O on face
+/// The pose of the target frame in the world (the room; `P`'s frame unless
+/// `Realism` tilts `P`): origin at the vertex O on face
 /// C (board top), x along face A's bottom edge, y along face B's, z up.
 /// `distance_m` and `bearing_rad` place the vertex as seen from `P`;
 /// `yaw_offset_rad` turns the corner counter-clockwise from facing `P`.
