@@ -1,16 +1,30 @@
 //! Automatic suggestion of `H_A`/`H_B` and `L_A`/`L_B`/`L_C` from segments.
 //!
-//! The positioning scan must hold a concave right-angle corner (two
-//! segments meeting near their inner ends); the acquisition scan three
-//! segments that, under the rough pose, lie on that corner's two vertical
-//! faces and on a horizontal face between them. Every pairing of a corner
-//! candidate with a triple is scored; the best consistent one wins, so room
-//! corners, walls, the floor beyond the target and the platform are passed over.
+//! Both scans are first cut into face candidates (`cuts.rs`: each usable
+//! segment, and runs of collinear neighbouring segments, so a face split by
+//! a breakpoint is whole again). In the positioning scan, any two cuts
+//! (neighbours or not) whose lines meet at the corner angle, near ends close
+//! to the intersection, concave toward the lidar, are a corner (`corner.rs`).
+//! For every corner, three acquisition cuts that under the rough pose lie on
+//! its faces A and B and on a face C perpendicular to both complete a
+//! hypothesis (`triple.rs`). Every hypothesis is scored; the best wins, so
+//! room corners, walls, the floor beyond the target and the platform are
+//! passed over. When a hypothesis on other segments scores nearly as well,
+//! the choice is refused as ambiguous rather than guessed.
+//!
+//! Level mode (`AssignParams::default()`) holds a level target to vertical A
+//! and B and a horizontal C and a corner of 90 ± 12°; tilted mode
+//! (`AssignParams::tilted()`) lets each face's plane turn about its `H`
+//! line to hold its `L`, accepts corner angles of 50–130° and checks the
+//! fitted planes of A and B for squareness instead.
 
-use nalgebra::{Isometry3, Point3, Unit, Vector3};
+use nalgebra::Isometry3;
 
-use super::segment_window::window_for_segment;
-use super::window::{Assignment, BearingWindow};
+use super::corner::{find_corners, Corner};
+use super::cuts::{collinear_tolerance_m, cuts, scan_noise_m, Cut, Piece};
+use super::trim::settle_boundaries;
+use super::triple::score_triples;
+use super::window::{Assignment, Role};
 use crate::scan::ScanPoint;
 use crate::segment::Segment;
 use crate::{Error, Result};
@@ -18,25 +32,46 @@ use crate::{Error, Result};
 /// Auto-assignment settings (SI units).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct AssignParams {
-    /// Segments with fewer points are not faces.
+    /// Cuts with fewer points are not faces.
     pub min_points: usize,
     /// Shortest face cut (m).
     pub min_length_m: f64,
-    /// Longest face cut (m): longer segments are room walls.
+    /// Longest face cut (m): longer cuts are room walls.
     pub max_length_m: f64,
-    /// How far from 90° the positioning corner may be (rad).
+    /// How far from 90° the corner seen in the positioning scan may be (rad).
     pub corner_angle_tolerance_rad: f64,
-    /// How far a segment's inner end may be from the corner or from its
-    /// neighbouring face (m).
+    /// How far a cut's near end may be from the corner or from its
+    /// neighbouring face (m); also the widest gap inside a merged cut.
     pub corner_gap_m: f64,
-    /// How far, under the rough pose, an acquisition segment may be from
+    /// How far, under the rough pose, an acquisition cut may be from
     /// the face it is assigned to (m).
     pub plane_tolerance_m: f64,
-    /// How far from horizontal `L_C` may run under the rough pose (rad).
+    /// How far `L_C` may run out of face C's plane under the rough pose
+    /// (rad): horizontal in level mode, perpendicular to the fitted A and B
+    /// in tilted mode.
     pub horizontal_tolerance_rad: f64,
+    /// The target stands level (faces A, B vertical, C horizontal): strict
+    /// checks. `false` for tilted placements (6-DoF).
+    pub assume_level: bool,
+    /// Tilted mode: largest tilt of faces A and B from vertical (rad).
+    pub max_face_tilt_rad: f64,
+    /// Tilted mode: how far from perpendicular the planes of A and B fitted
+    /// under the rough pose may be (rad).
+    pub face_angle_tolerance_rad: f64,
+    /// Tilted mode: how far (m) an `L` cut must reach above or below the
+    /// positioning scan plane under the rough pose for its face's tilt to be
+    /// fitted from it and the `H` cut.
+    pub min_lever_arm_m: f64,
+    /// Neighbouring segments parallel within this angle (rad) may be merged
+    /// into one cut (a face split in two).
+    pub merge_angle_rad: f64,
+    /// A hypothesis on other segments scoring within this margin of the best
+    /// makes the choice ambiguous: refused.
+    pub ambiguity_margin: f64,
 }
 
 impl Default for AssignParams {
+    /// Level mode: a level target (vertical A and B, horizontal C).
     fn default() -> Self {
         AssignParams {
             min_points: 10,
@@ -46,6 +81,29 @@ impl Default for AssignParams {
             corner_gap_m: 0.25,
             plane_tolerance_m: 0.15,
             horizontal_tolerance_rad: 15f64.to_radians(),
+            assume_level: true,
+            max_face_tilt_rad: 0.0,
+            face_angle_tolerance_rad: 12f64.to_radians(),
+            min_lever_arm_m: 0.05,
+            merge_angle_rad: 5f64.to_radians(),
+            ambiguity_margin: 0.25,
+        }
+    }
+}
+
+impl AssignParams {
+    /// Tilted mode for tilted placements (6-DoF): corner angles of 50–130°
+    /// in the positioning scan, faces A and B tilted up to 40° and square
+    /// within 20° under the rough pose, `L_C` within 20° of the plane
+    /// perpendicular to both.
+    pub fn tilted() -> Self {
+        AssignParams {
+            corner_angle_tolerance_rad: 40f64.to_radians(),
+            horizontal_tolerance_rad: 20f64.to_radians(),
+            assume_level: false,
+            max_face_tilt_rad: 40f64.to_radians(),
+            face_angle_tolerance_rad: 20f64.to_radians(),
+            ..AssignParams::default()
         }
     }
 }
@@ -55,10 +113,14 @@ impl Default for AssignParams {
 #[derive(Debug, Clone, PartialEq)]
 pub struct AutoAssignment {
     pub assignment: Assignment,
-    /// Segment ids in the positioning scan: `[H_A, H_B]`.
+    /// Segment ids in the positioning scan: `[H_A, H_B]` (for a face merged
+    /// from several segments, the one with the most points).
     pub positioning_segments: [usize; 2],
-    /// Segment ids in the acquisition scan: `[L_A, L_B, L_C]`.
+    /// Segment ids in the acquisition scan: `[L_A, L_B, L_C]` (likewise).
     pub acquisition_segments: [usize; 3],
+    /// Every segment each role's window spans, in `Role::ALL` order
+    /// (more than one where a face split in two was merged).
+    pub role_segments: [Vec<usize>; 5],
     /// Lower is better (sum of normalised misfits).
     pub score: f64,
     /// How many consistent (corner, triple) pairings there were.
@@ -67,21 +129,68 @@ pub struct AutoAssignment {
     pub runner_up_score: Option<f64>,
 }
 
-struct Corner {
-    a: usize,
-    b: usize,
-    /// Vertical planes of faces A and B (normals toward the lidar).
-    plane_normals: [Unit<Vector3<f64>>; 2],
-    plane_offsets: [f64; 2],
+/// One consistent pairing of a corner with an acquisition triple.
+#[derive(Debug, Clone, Copy)]
+struct Hypothesis {
+    corner: usize,
+    /// Indices into the acquisition cuts: `[L_A, L_B, L_C]`.
+    triple: [usize; 3],
     score: f64,
 }
 
-/// An acquisition segment in the positioning frame (under the rough pose).
-struct Piece {
-    id: usize,
-    ends: [Point3<f64>; 2],
-    direction: Vector3<f64>,
-    centroid: Point3<f64>,
+struct Context<'a> {
+    p_cuts: &'a [Cut],
+    a_cuts: &'a [Cut],
+    corners: &'a [Corner],
+    /// `collinear_tolerance_m` of each scan (m).
+    p_collinear_m: f64,
+    a_collinear_m: f64,
+}
+
+impl Context<'_> {
+    /// The five cuts of a hypothesis in `Role::ALL` order.
+    fn cuts_of(&self, h: &Hypothesis) -> [&Cut; 5] {
+        let c = &self.corners[h.corner];
+        [
+            &self.p_cuts[c.a],
+            &self.p_cuts[c.b],
+            &self.a_cuts[h.triple[0]],
+            &self.a_cuts[h.triple[1]],
+            &self.a_cuts[h.triple[2]],
+        ]
+    }
+
+    /// Both put every role on (partly) the same points, or on pieces of one
+    /// line: one reading of the scans.
+    fn same_reading(&self, x: &Hypothesis, y: &Hypothesis) -> bool {
+        let (cx, cy) = (self.cuts_of(x), self.cuts_of(y));
+        cx.iter().zip(cy.iter()).enumerate().all(|(k, (a, b))| {
+            let tol = if k < 2 {
+                self.p_collinear_m
+            } else {
+                self.a_collinear_m
+            };
+            a.overlaps(b) || a.collinear(b, tol)
+        })
+    }
+
+    fn points_of(&self, h: &Hypothesis) -> usize {
+        self.cuts_of(h).iter().map(|c| c.n_points()).sum()
+    }
+
+    fn describe(&self, h: &Hypothesis) -> String {
+        let ids = |c: &Cut| {
+            let v: Vec<String> = c.segments.iter().map(|s| format!("#{s}")).collect();
+            format!("{} (points {}–{})", v.join("+"), c.first, c.last)
+        };
+        let cuts = self.cuts_of(h);
+        Role::ALL
+            .iter()
+            .zip(cuts.iter())
+            .map(|(r, c)| format!("{r} {}", ids(c)))
+            .collect::<Vec<_>>()
+            .join(", ")
+    }
 }
 
 /// Suggests the five roles from segmented scans and the rough pose
@@ -94,229 +203,107 @@ pub fn auto_assign(
     rough: &Isometry3<f64>,
     params: &AssignParams,
 ) -> Result<AutoAssignment> {
-    let usable = |s: &&Segment| {
-        s.n_points() >= params.min_points
-            && s.length_m >= params.min_length_m
-            && s.length_m <= params.max_length_m
-    };
-    let corners = find_corners(positioning_points, positioning_segments, params, &usable);
+    let p_cuts = cuts(positioning_points, positioning_segments, params);
+    let corners = find_corners(&p_cuts, params);
     if corners.is_empty() {
         return Err(Error::Assignment(format!(
-            "no right-angle corner in the positioning scan ({} segments): is the target in view?",
-            positioning_segments.len()
+            "no corner of two straight faces at 90 ± {:.0}° in the positioning scan ({} segments, {} usable cuts): is the target in view?",
+            params.corner_angle_tolerance_rad.to_degrees(),
+            positioning_segments.len(),
+            p_cuts.len()
         )));
     }
-    let pieces: Vec<Piece> = acquisition_segments
+    let a_cuts = cuts(acquisition_points, acquisition_segments, params);
+    let a_collinear = collinear_tolerance_m(scan_noise_m(acquisition_segments));
+    let pieces: Vec<Piece> = a_cuts
         .iter()
-        .filter(usable)
-        .map(|s| piece(s, acquisition_points, rough))
+        .enumerate()
+        .map(|(i, c)| Piece::new(i, c, rough))
         .collect();
-    let mut scored: Vec<(f64, usize, [usize; 3])> = Vec::new();
+    let mut hypotheses: Vec<Hypothesis> = Vec::new();
     for (ci, corner) in corners.iter().enumerate() {
-        for (k, s) in score_triples(corner, &pieces, params) {
-            scored.push((corner.score + s, ci, k));
+        for (k, s) in score_triples(corner, &p_cuts, &a_cuts, &pieces, params, a_collinear) {
+            hypotheses.push(Hypothesis {
+                corner: ci,
+                triple: k.map(|i| pieces[i].cut),
+                score: corner.score + s,
+            });
         }
     }
-    scored.sort_by(|x, y| x.0.total_cmp(&y.0));
-    let Some(&(score, ci, [ia, ib, ic])) = scored.first() else {
+    hypotheses.sort_by(|x, y| x.score.total_cmp(&y.score));
+    let Some(best) = hypotheses.first().copied() else {
         return Err(Error::Assignment(format!(
             "found {} corner(s) in the positioning scan but no three acquisition segments on its faces under the rough pose ({} segments): check the rough pose or assign by hand",
             corners.len(),
             acquisition_segments.len()
         )));
     };
-    let corner = &corners[ci];
-    let best_ids = [
-        corner.a,
-        corner.b,
-        pieces[ia].id,
-        pieces[ib].id,
-        pieces[ic].id,
-    ];
-    let runner_up_score = scored
+    let ctx = Context {
+        p_cuts: &p_cuts,
+        a_cuts: &a_cuts,
+        corners: &corners,
+        p_collinear_m: collinear_tolerance_m(scan_noise_m(positioning_segments)),
+        a_collinear_m: a_collinear,
+    };
+    let runner_up = hypotheses
         .iter()
-        .skip(1)
-        .find(|(_, c, k)| {
-            let ids = [
-                corners[*c].a,
-                corners[*c].b,
-                pieces[k[0]].id,
-                pieces[k[1]].id,
-                pieces[k[2]].id,
-            ];
-            ids != best_ids
+        .find(|h| !ctx.same_reading(h, &best))
+        .copied();
+    if let Some(r) = runner_up {
+        if r.score - best.score < params.ambiguity_margin {
+            return Err(Error::Assignment(format!(
+                "ambiguous: two different readings fit the target about equally well (misfit {:.2}: {}; misfit {:.2}: {}): assign by hand",
+                best.score,
+                ctx.describe(&best),
+                r.score,
+                ctx.describe(&r)
+            )));
+        }
+    }
+    // Of the variants of the best reading, the one whose cuts hold the most
+    // points (a face split in two is taken whole).
+    let chosen = hypotheses
+        .iter()
+        .filter(|h| ctx.same_reading(h, &best))
+        .max_by(|x, y| {
+            ctx.points_of(x)
+                .cmp(&ctx.points_of(y))
+                .then(y.score.total_cmp(&x.score))
         })
-        .map(|(s, _, _)| *s);
-    let seg = |segments: &[Segment], id: usize| segments.iter().find(|s| s.id == id).copied();
-    let window = |segments: &[Segment], points: &[ScanPoint], id: usize| -> Result<BearingWindow> {
-        let s =
-            seg(segments, id).ok_or_else(|| Error::Assignment(format!("segment {id} vanished")))?;
-        Ok(window_for_segment(&s, points))
-    };
+        .copied()
+        .unwrap_or(best);
+    let [ha, hb, la, lb, lc] = ctx.cuts_of(&chosen);
+    let min = params.min_points;
+    let (p_pts, p_segs) = (positioning_points, positioning_segments);
+    let (a_pts, a_segs) = (acquisition_points, acquisition_segments);
+    let [ha, hb]: [Cut; 2] = settle_boundaries(p_pts, p_segs, &[ha, hb], min, scan_noise_m(p_segs))
+        .try_into()
+        .map_err(|_| Error::Assignment("settling the face boundaries lost a face".into()))?;
+    let [la, lb, lc]: [Cut; 3] =
+        settle_boundaries(a_pts, a_segs, &[la, lb, lc], min, scan_noise_m(a_segs))
+            .try_into()
+            .map_err(|_| Error::Assignment("settling the face boundaries lost a face".into()))?;
     let assignment = Assignment {
-        h_a: window(positioning_segments, positioning_points, corner.a)?,
-        h_b: window(positioning_segments, positioning_points, corner.b)?,
-        l_a: window(acquisition_segments, acquisition_points, pieces[ia].id)?,
-        l_b: window(acquisition_segments, acquisition_points, pieces[ib].id)?,
-        l_c: window(acquisition_segments, acquisition_points, pieces[ic].id)?,
+        h_a: ha.window(positioning_points),
+        h_b: hb.window(positioning_points),
+        l_a: la.window(acquisition_points),
+        l_b: lb.window(acquisition_points),
+        l_c: lc.window(acquisition_points),
     };
+    assignment.validate().map_err(|e| {
+        Error::Assignment(format!("the suggested windows clash ({e}): assign by hand"))
+    })?;
     Ok(AutoAssignment {
         assignment,
-        positioning_segments: [corner.a, corner.b],
-        acquisition_segments: [pieces[ia].id, pieces[ib].id, pieces[ic].id],
-        score,
-        candidates: scored.len(),
-        runner_up_score,
+        positioning_segments: [ha.primary, hb.primary],
+        acquisition_segments: [la.primary, lb.primary, lc.primary],
+        role_segments: [ha, hb, la, lb, lc].map(|c| c.segments),
+        score: chosen.score,
+        candidates: hypotheses.len(),
+        runner_up_score: runner_up.map(|r| r.score),
     })
 }
 
-fn find_corners(
-    points: &[ScanPoint],
-    segments: &[Segment],
-    params: &AssignParams,
-    usable: &dyn Fn(&&Segment) -> bool,
-) -> Vec<Corner> {
-    let candidates: Vec<&Segment> = segments.iter().filter(usable).collect();
-    let mut corners = Vec::new();
-    for (i, b) in candidates.iter().enumerate() {
-        for a in candidates.iter().skip(i + 1) {
-            // a has the larger bearing (face A, left).
-            let cos = b.fit.line.direction.dot(&a.fit.line.direction).abs();
-            let deviation = cos.clamp(0.0, 1.0).asin();
-            if deviation > params.corner_angle_tolerance_rad {
-                continue;
-            }
-            let Some(corner) = a.fit.line.intersect(&b.fit.line) else {
-                continue;
-            };
-            let inner_b = points[b.last].xy;
-            let inner_a = points[a.first].xy;
-            let gap_b = (inner_b - corner).norm();
-            let gap_a = (inner_a - corner).norm();
-            if gap_a > params.corner_gap_m || gap_b > params.corner_gap_m {
-                continue;
-            }
-            // Concave: the corner is the farthest part of both faces.
-            let range = corner.coords.norm();
-            if range <= a.fit.line.point.coords.norm() || range <= b.fit.line.point.coords.norm() {
-                continue;
-            }
-            let plane = |s: &Segment| {
-                let n = s.fit.line.normal();
-                let n = if n.dot(&s.fit.line.point.coords) > 0.0 {
-                    -n
-                } else {
-                    n
-                };
-                let n3 = Unit::new_normalize(Vector3::new(n.x, n.y, 0.0));
-                (n3, n.dot(&s.fit.line.point.coords))
-            };
-            let (na, oa) = plane(a);
-            let (nb, ob) = plane(b);
-            corners.push(Corner {
-                a: a.id,
-                b: b.id,
-                plane_normals: [na, nb],
-                plane_offsets: [oa, ob],
-                score: deviation / params.corner_angle_tolerance_rad
-                    + (gap_a + gap_b) / params.corner_gap_m,
-            });
-        }
-    }
-    corners
-}
-
-fn piece(s: &Segment, points: &[ScanPoint], rough: &Isometry3<f64>) -> Piece {
-    let line = &s.fit.line;
-    let end = |p: &ScanPoint| {
-        let q = line.point + line.direction.into_inner() * line.along_m(&p.xy);
-        rough * Point3::new(q.x, q.y, 0.0)
-    };
-    let d = line.direction;
-    Piece {
-        id: s.id,
-        ends: [end(&points[s.first]), end(&points[s.last])],
-        direction: rough.rotation * Vector3::new(d.x, d.y, 0.0),
-        centroid: rough * Point3::new(line.point.x, line.point.y, 0.0),
-    }
-}
-
-/// Consistent `(L_A, L_B, L_C)` index triples into `pieces`, with scores.
-fn score_triples(
-    corner: &Corner,
-    pieces: &[Piece],
-    params: &AssignParams,
-) -> Vec<([usize; 3], f64)> {
-    let distance = |face: usize, p: &Point3<f64>| {
-        corner.plane_normals[face].dot(&p.coords) - corner.plane_offsets[face]
-    };
-    let tol = params.plane_tolerance_m;
-    // Misfit of a piece on a vertical face: worst end distance.
-    let on_face = |face: usize, piece: &Piece| {
-        let d = distance(face, &piece.ends[0])
-            .abs()
-            .max(distance(face, &piece.ends[1]).abs());
-        (d < tol).then_some(d)
-    };
-    let mut out = Vec::new();
-    let sin_h = params.horizontal_tolerance_rad.sin();
-    for (ic, c) in pieces.iter().enumerate() {
-        if c.direction.z.abs() > sin_h || c.centroid.z >= 0.0 {
-            continue;
-        }
-        // In front of both walls.
-        if c.ends
-            .iter()
-            .any(|e| distance(0, e) < -tol || distance(1, e) < -tol)
-        {
-            continue;
-        }
-        // The end of C nearer each wall must reach it.
-        let reach = |face: usize| {
-            let d = distance(face, &c.ends[0]).min(distance(face, &c.ends[1]));
-            (d < params.corner_gap_m + tol).then_some((
-                d.max(0.0),
-                if distance(face, &c.ends[0]) < distance(face, &c.ends[1]) {
-                    c.ends[0]
-                } else {
-                    c.ends[1]
-                },
-            ))
-        };
-        let (Some((reach_a, end_a)), Some((reach_b, end_b))) = (reach(0), reach(1)) else {
-            continue;
-        };
-        for (ia, a) in pieces.iter().enumerate() {
-            if ia == ic {
-                continue;
-            }
-            let Some(da) = on_face(0, a) else { continue };
-            let gap_a = a
-                .ends
-                .iter()
-                .map(|e| (e - end_a).norm())
-                .fold(f64::INFINITY, f64::min);
-            if gap_a > params.corner_gap_m + tol {
-                continue;
-            }
-            for (ib, b) in pieces.iter().enumerate() {
-                if ib == ic || ib == ia {
-                    continue;
-                }
-                let Some(db) = on_face(1, b) else { continue };
-                let gap_b = b
-                    .ends
-                    .iter()
-                    .map(|e| (e - end_b).norm())
-                    .fold(f64::INFINITY, f64::min);
-                if gap_b > params.corner_gap_m + tol {
-                    continue;
-                }
-                let score = (da + db) / tol
-                    + (reach_a + reach_b + gap_a + gap_b) / (params.corner_gap_m + tol);
-                out.push(([ia, ib, ic], score));
-            }
-        }
-    }
-    out
-}
+#[cfg(test)]
+#[path = "auto_tests.rs"]
+mod tests;

@@ -3,7 +3,11 @@
 
 mod auto;
 mod check;
+mod corner;
+mod cuts;
 mod segment_window;
+mod trim;
+mod triple;
 mod window;
 
 pub use auto::{auto_assign, AssignParams, AutoAssignment};

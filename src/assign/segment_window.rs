@@ -8,12 +8,13 @@ use super::window::BearingWindow;
 use crate::scan::ScanPoint;
 use crate::segment::Segment;
 
-/// The smallest positive bearing step between neighbouring points, clamped
-/// to `[1e-6, 0.05]` rad (the rule of `auto.rs`).
+/// The smallest bearing step (rad, magnitude) between neighbouring points,
+/// clamped to `[1e-6, 0.05]` rad (the rule of `auto.rs`); scans of
+/// clockwise drivers (bearings falling with the beam index) give the same step.
 pub fn bearing_step(points: &[ScanPoint]) -> f64 {
     points
         .windows(2)
-        .map(|w| w[1].bearing_rad - w[0].bearing_rad)
+        .map(|w| (w[1].bearing_rad - w[0].bearing_rad).abs())
         .filter(|d| *d > 0.0)
         .fold(f64::INFINITY, f64::min)
         .clamp(1e-6, 0.05)
@@ -169,7 +170,7 @@ mod tests {
     }
 
     #[test]
-    fn windows_match_the_automatic_assignment() {
+    fn automatic_windows_hold_their_segments() {
         let config = crate::sim::SimConfig {
             frames: 3,
             placements: 1,
@@ -193,29 +194,27 @@ mod tests {
         let [la, lb, lc] = auto.acquisition_segments;
         let find = |segs: &[Segment], id: usize| *segs.iter().find(|s| s.id == id).unwrap();
         let cases = [
-            (
-                Role::HA,
-                window_for_segment(&find(&p.segments, ha), &p.points),
-            ),
-            (
-                Role::HB,
-                window_for_segment(&find(&p.segments, hb), &p.points),
-            ),
-            (
-                Role::LA,
-                window_for_segment(&find(&a.segments, la), &a.points),
-            ),
-            (
-                Role::LB,
-                window_for_segment(&find(&a.segments, lb), &a.points),
-            ),
-            (
-                Role::LC,
-                window_for_segment(&find(&a.segments, lc), &a.points),
-            ),
+            (Role::HA, find(&p.segments, ha), &p.points),
+            (Role::HB, find(&p.segments, hb), &p.points),
+            (Role::LA, find(&a.segments, la), &a.points),
+            (Role::LB, find(&a.segments, lb), &a.points),
+            (Role::LC, find(&a.segments, lc), &a.points),
         ];
-        for (role, w) in cases {
-            assert_eq!(auto.assignment.window(role), w, "{role}");
+        // The automatic window is the segment's, give or take the beams at
+        // face boundaries the assignment settles (`trim.rs`).
+        let step = bearing_step(&a.points).max(bearing_step(&p.points));
+        for (role, segment, points) in cases {
+            let auto_window = auto.assignment.window(role);
+            let own = window_for_segment(&segment, points);
+            assert!(segment_in_window(&segment, points, &auto_window), "{role}");
+            assert!(
+                (auto_window.min_rad - own.min_rad).abs() <= 6.0 * step,
+                "{role}"
+            );
+            assert!(
+                (auto_window.max_rad - own.max_rad).abs() <= 6.0 * step,
+                "{role}"
+            );
         }
     }
 }

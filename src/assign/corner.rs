@@ -1,0 +1,94 @@
+//! Corner candidates in the positioning scan: any two cuts (neighbours or
+//! not) whose lines meet at the corner angle the target shows, with the
+//! near end of each close to the lines' intersection, concave toward the
+//! lidar (each face lies in front of the other's line).
+
+use nalgebra::{Point2, Vector2};
+
+use super::auto::AssignParams;
+use super::cuts::Cut;
+
+/// Two positioning cuts taken as faces A and B.
+#[derive(Debug, Clone)]
+pub(super) struct Corner {
+    /// Index of the cut on face A (the larger bearing, left).
+    pub a: usize,
+    /// Index of the cut on face B.
+    pub b: usize,
+    /// Where the two lines meet (positioning frame, m).
+    pub point: Point2<f64>,
+    /// Normalised misfit (angle and gaps).
+    pub score: f64,
+}
+
+/// Unit normal of a cut's line turned toward the sensor origin.
+pub(super) fn normal_toward_origin(cut: &Cut) -> Vector2<f64> {
+    let n = cut.fit.line.normal();
+    if n.dot(&cut.fit.line.point.coords) > 0.0 {
+        -n
+    } else {
+        n
+    }
+}
+
+/// Signed distance of `p` from the cut's line, positive on the sensor's side.
+pub(super) fn in_front_m(cut: &Cut, p: &Point2<f64>) -> f64 {
+    normal_toward_origin(cut).dot(&(p - cut.fit.line.point))
+}
+
+/// The corner angle the target may show: `90° ± corner_angle_tolerance_rad`.
+fn angle_misfit(params: &AssignParams, angle_rad: f64) -> Option<f64> {
+    let deviation = (angle_rad - std::f64::consts::FRAC_PI_2).abs();
+    (deviation <= params.corner_angle_tolerance_rad)
+        .then_some(deviation / params.corner_angle_tolerance_rad.max(1e-9))
+}
+
+/// Every corner candidate among `cuts` (pairs sharing a segment excluded).
+pub(super) fn find_corners(cuts: &[Cut], params: &AssignParams) -> Vec<Corner> {
+    let mut out = Vec::new();
+    for (i, u) in cuts.iter().enumerate() {
+        for (j, v) in cuts.iter().enumerate().skip(i + 1) {
+            if u.overlaps(v) {
+                continue;
+            }
+            if let Some(c) = corner_of(cuts, i, j, params) {
+                out.push(c);
+            }
+        }
+    }
+    out
+}
+
+fn corner_of(cuts: &[Cut], i: usize, j: usize, params: &AssignParams) -> Option<Corner> {
+    let (u, v) = (&cuts[i], &cuts[j]);
+    let x = u.fit.line.intersect(&v.fit.line)?;
+    let (_, gap_u) = u.near_end(&x);
+    let (_, gap_v) = v.near_end(&x);
+    if gap_u > params.corner_gap_m || gap_v > params.corner_gap_m {
+        return None;
+    }
+    let (u_far, v_far) = (u.far_end(&x), v.far_end(&x));
+    // Each face runs away from the corner on its own side.
+    let (du, dv) = (u_far - x, v_far - x);
+    if du.norm() < params.min_length_m || dv.norm() < params.min_length_m {
+        return None;
+    }
+    let cos = (du.dot(&dv) / (du.norm() * dv.norm())).clamp(-1.0, 1.0);
+    let angle_rad = cos.acos();
+    let angle_score = angle_misfit(params, angle_rad)?;
+    // Concave toward the lidar: the far end of each face lies in front of
+    // the other face's line (a face turned away may reach farther than the
+    // corner itself, so ranges are not compared).
+    if in_front_m(u, &v_far) <= 0.0 || in_front_m(v, &u_far) <= 0.0 {
+        return None;
+    }
+    // Face A has the larger bearing: counter-clockwise from B seen from P.
+    let (mu, mv) = (u.middle().coords, v.middle().coords);
+    let (a, b) = if mv.perp(&mu) > 0.0 { (i, j) } else { (j, i) };
+    Some(Corner {
+        a,
+        b,
+        point: x,
+        score: angle_score + (gap_u + gap_v) / params.corner_gap_m.max(1e-9),
+    })
+}
