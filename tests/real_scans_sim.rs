@@ -181,3 +181,44 @@ fn half_a_footprint_trimmed_at_the_face_ends_removes_the_crease_bias() {
     }
     assert!(rmse[1][0] < 0.7 * rmse[0][0] && rmse[1][3] < 0.7 * rmse[0][3]);
 }
+
+/// With noise growing with the incidence angle, each beam's own spread
+/// (shrunk toward the lidar's fitted model, `beam_sigma_m`) tracks the
+/// beam's true noise better than the one sigma per lidar does.
+#[test]
+fn per_beam_sigma_tracks_incidence_dependent_noise() {
+    let config = SimConfig {
+        seed: 5,
+        realism: Realism {
+            incidence_noise: true,
+            ..Realism::default()
+        },
+        ..SimConfig::paper()
+    };
+    let sim = simulate(&config).unwrap();
+    let (mut own, mut lidar, mut n) = (0.0, 0.0, 0);
+    for c in &sim.captures {
+        for (scan, sigma) in [
+            (&c.capture.positioning, &c.positioning_sigma_m),
+            (&c.capture.acquisition, &c.acquisition_sigma_m),
+        ] {
+            let avg = AveragedScan::from_scan(scan);
+            let model = avg.noise.unwrap();
+            for (b, &truth) in sigma.iter().enumerate() {
+                let Some(s) = avg.beam_sigma_m(b, 0.001) else {
+                    continue;
+                };
+                let r = avg.mean_ranges_m[b];
+                own += (s / truth).ln().powi(2);
+                lidar += (model.sigma_at(r) / truth).ln().powi(2);
+                n += 1;
+            }
+        }
+    }
+    let (own, lidar) = ((own / n as f64).sqrt(), (lidar / n as f64).sqrt());
+    eprintln!(
+        "RMS log error of the per-beam sigma: own {own:.3}, lidar model {lidar:.3} ({n} beams)"
+    );
+    assert!(own < 0.7 * lidar, "own {own}, lidar {lidar}");
+    assert!(own < 0.25, "{own}");
+}

@@ -270,41 +270,64 @@ impl AveragedScan {
         let n_beams = first.ranges_m.len();
         let n_frames = scan.frames.len();
         let needed = n_frames.div_ceil(2).max(1);
-        let returns = |beam: usize, values: &mut Vec<f64>| {
-            values.clear();
-            values.extend(scan.frames.iter().filter_map(|f| f.valid_range_m(beam)));
-        };
-        let mut values: Vec<f64> = Vec::with_capacity(n_frames);
+        // Every beam's valid returns, gathered once (frame by frame, the
+        // order they lie in memory): beam b's are all[start[b]..start[b + 1]].
+        let mut counts = vec![0usize; n_beams + 1];
+        for f in &scan.frames {
+            for beam in 0..n_beams {
+                counts[beam + 1] += usize::from(f.valid_range_m(beam).is_some());
+            }
+        }
+        let mut start = counts;
+        for beam in 0..n_beams {
+            start[beam + 1] += start[beam];
+        }
+        let mut all = vec![0.0; start[n_beams]];
+        let mut fill = start.clone();
+        for f in &scan.frames {
+            for beam in 0..n_beams {
+                if let Some(r) = f.valid_range_m(beam) {
+                    all[fill[beam]] = r;
+                    fill[beam] += 1;
+                }
+            }
+        }
         // First pass: the scan's own noise against range, from every beam's
         // spread (beams with a second surface are outliers of the robust
         // fit), as the prior of the surface clustering.
         let mut spreads = Vec::new();
-        let mut robust = Vec::new();
         if n_frames >= 2 {
             for beam in 0..n_beams {
-                returns(beam, &mut values);
+                let values = &all[start[beam]..start[beam + 1]];
                 if values.len() < needed {
                     continue;
                 }
-                if let Some((range_m, sigma_m)) = modes::spread(&values) {
+                if let Some((range_m, sigma_m)) = modes::spread(values) {
                     spreads.push(NoiseSample {
                         range_m,
                         sigma_m,
                         frames: values.len() as u32,
                     });
                 }
-                robust.extend(modes::robust_spread(&mut values));
             }
         }
         let prior = NoiseModel::fit(&spreads);
         // Too few beams to fit (tiny scans): the median robust spread of
         // the beams there are, at least the fallback.
-        let fallback = if robust.is_empty() {
+        let fallback = if prior.is_some() || n_frames < 2 {
             params.fallback_sigma_m
         } else {
-            let mid = robust.len() / 2;
-            let (_, m, _) = robust.select_nth_unstable_by(mid, f64::total_cmp);
-            m.max(params.fallback_sigma_m)
+            let mut robust: Vec<f64> = (0..n_beams)
+                .filter(|&b| start[b + 1] - start[b] >= needed)
+                .filter_map(|b| modes::robust_spread(&mut all[start[b]..start[b + 1]].to_vec()))
+                .collect();
+            if robust.is_empty() {
+                params.fallback_sigma_m
+            } else {
+                let mid = robust.len() / 2;
+                let (_, m, _) = robust.select_nth_unstable_by(mid, f64::total_cmp);
+                m.max(params.fallback_sigma_m)
+            }
         };
         let prior_sigma = |r: f64| prior.map_or(fallback, |m| m.sigma_at(r));
         let mut mean_ranges_m = vec![f64::NAN; n_beams];
@@ -312,12 +335,12 @@ impl AveragedScan {
         let mut variances_m2 = vec![f64::NAN; n_beams];
         let mut status = vec![BeamStatus::NoReturn; n_beams];
         for beam in 0..n_beams {
-            returns(beam, &mut values);
+            let values = &mut all[start[beam]..start[beam + 1]];
             if values.is_empty() {
                 continue;
             }
             let mid = values.iter().sum::<f64>() / values.len() as f64;
-            let m = modes::beam_mean(&mut values, needed, prior_sigma(mid), params);
+            let m = modes::beam_mean(values, needed, prior_sigma(mid), params);
             status[beam] = m.status;
             if m.status.is_used() {
                 mean_ranges_m[beam] = m.mean_m;
