@@ -22,6 +22,7 @@ use nalgebra::Isometry3;
 
 use super::corner::{find_corners, Corner};
 use super::cuts::{collinear_tolerance_m, cuts, scan_noise_m, Cut, Piece};
+use super::segment_window::bearing_step;
 use super::trim::settle_boundaries;
 use super::triple::score_triples;
 use super::window::{Assignment, Role};
@@ -43,6 +44,10 @@ pub struct AssignParams {
     /// How far a cut's near end may be from the corner or from its
     /// neighbouring face (m); also the widest gap inside a merged cut.
     pub corner_gap_m: f64,
+    /// Or how many beams apart (seen from the lidar) a positioning cut's
+    /// near end may be from the corner: beams next to a face edge at
+    /// grazing incidence are often dropped, and span much of the face.
+    pub corner_gap_beams: usize,
     /// How far, under the rough pose, an acquisition cut may be from
     /// the face it is assigned to (m).
     pub plane_tolerance_m: f64,
@@ -79,6 +84,7 @@ impl Default for AssignParams {
             max_length_m: 2.0,
             corner_angle_tolerance_rad: 12f64.to_radians(),
             corner_gap_m: 0.25,
+            corner_gap_beams: 8,
             plane_tolerance_m: 0.15,
             horizontal_tolerance_rad: 15f64.to_radians(),
             assume_level: true,
@@ -204,10 +210,10 @@ pub fn auto_assign(
     params: &AssignParams,
 ) -> Result<AutoAssignment> {
     let p_cuts = cuts(positioning_points, positioning_segments, params);
-    let corners = find_corners(&p_cuts, params);
+    let corners = find_corners(&p_cuts, params, bearing_step(positioning_points));
     if corners.is_empty() {
         return Err(Error::Assignment(format!(
-            "no corner of two straight faces at 90 ± {:.0}° in the positioning scan ({} segments, {} usable cuts): is the target in view?",
+            "no corner of two straight faces at 90 ± {:.0}° in the positioning scan ({} segments, {} usable face cuts): is the target in view?",
             params.corner_angle_tolerance_rad.to_degrees(),
             positioning_segments.len(),
             p_cuts.len()

@@ -43,15 +43,32 @@ fn angle_misfit(params: &AssignParams, angle_rad: f64) -> Option<f64> {
         .then_some(deviation / params.corner_angle_tolerance_rad.max(1e-9))
 }
 
-/// Every corner candidate among `cuts` (pairs sharing a segment excluded).
-pub(super) fn find_corners(cuts: &[Cut], params: &AssignParams) -> Vec<Corner> {
+/// How far a cut's near end is from the corner `x`, in units of the
+/// allowed gap: the smaller of its distance over `corner_gap_m` and its
+/// bearing difference seen from the lidar over `corner_gap_beams` beams of
+/// `step_rad` (at grazing incidence, the few beams dropped next to a face
+/// edge span much of the face).
+fn gap_misfit(params: &AssignParams, near: &Point2<f64>, x: &Point2<f64>, step_rad: f64) -> f64 {
+    let metric = (near - x).norm() / params.corner_gap_m.max(1e-9);
+    let angle = near
+        .coords
+        .perp(&x.coords)
+        .atan2(near.coords.dot(&x.coords))
+        .abs();
+    let beams = angle / (params.corner_gap_beams.max(1) as f64 * step_rad.max(1e-9));
+    metric.min(beams)
+}
+
+/// Every corner candidate among `cuts` (pairs sharing a point excluded);
+/// `step_rad` is the scan's bearing step.
+pub(super) fn find_corners(cuts: &[Cut], params: &AssignParams, step_rad: f64) -> Vec<Corner> {
     let mut out = Vec::new();
     for (i, u) in cuts.iter().enumerate() {
         for (j, v) in cuts.iter().enumerate().skip(i + 1) {
             if u.overlaps(v) {
                 continue;
             }
-            if let Some(c) = corner_of(cuts, i, j, params) {
+            if let Some(c) = corner_of(cuts, i, j, params, step_rad) {
                 out.push(c);
             }
         }
@@ -59,12 +76,18 @@ pub(super) fn find_corners(cuts: &[Cut], params: &AssignParams) -> Vec<Corner> {
     out
 }
 
-fn corner_of(cuts: &[Cut], i: usize, j: usize, params: &AssignParams) -> Option<Corner> {
+fn corner_of(
+    cuts: &[Cut],
+    i: usize,
+    j: usize,
+    params: &AssignParams,
+    step_rad: f64,
+) -> Option<Corner> {
     let (u, v) = (&cuts[i], &cuts[j]);
     let x = u.fit.line.intersect(&v.fit.line)?;
-    let (_, gap_u) = u.near_end(&x);
-    let (_, gap_v) = v.near_end(&x);
-    if gap_u > params.corner_gap_m || gap_v > params.corner_gap_m {
+    let gap_u = gap_misfit(params, &u.near_end(&x).0, &x, step_rad);
+    let gap_v = gap_misfit(params, &v.near_end(&x).0, &x, step_rad);
+    if gap_u > 1.0 || gap_v > 1.0 {
         return None;
     }
     let (u_far, v_far) = (u.far_end(&x), v.far_end(&x));
@@ -89,6 +112,6 @@ fn corner_of(cuts: &[Cut], i: usize, j: usize, params: &AssignParams) -> Option<
         a,
         b,
         point: x,
-        score: angle_score + (gap_u + gap_v) / params.corner_gap_m.max(1e-9),
+        score: angle_score + gap_u + gap_v,
     })
 }
