@@ -296,3 +296,54 @@ fn upside_down_acquisition_lidar_is_assigned_and_solved_end_to_end() {
         assert!(e.abs() < 0.015, "axis {i} off by {e} (all {err:?})");
     }
 }
+
+/// The same corpus four to five times larger, in level and in tilted mode
+/// (`cargo test --test assign_robust -- --ignored --nocapture`, about 40 s
+/// in the debug profile): the figures quoted in the report. Level mode must
+/// hold the bar and never assign wrong. Tilted mode (`AssignParams::tilted()`,
+/// meant for tilted placements) is looser by design: on these level
+/// captures it was measured at 99.7 % with 2 wrong of 1225 (single-frame
+/// scans where `L_B` was left inside `L_C`'s segment and a floor line
+/// parallel to `H_B` fitted a tilted face B); it is printed, and held to
+/// at most 0.2 % wrong.
+#[test]
+#[ignore]
+fn large_corpus_in_both_modes() {
+    let robust = SegmentParams::default();
+    for (mode, params) in [
+        ("level mode", AssignParams::default()),
+        ("tilted mode", AssignParams::tilted()),
+    ] {
+        let mut all = Tally::default();
+        for (name, t) in [
+            ("paper rig grid", paper_grid(&robust, &params)),
+            (
+                "random rigs, wide",
+                random_wide(250, 4, 10_000, &[1, 5, 100], &robust, &params),
+            ),
+            ("near a side wall", near_wall(100, 13_000, &params)),
+            ("every face split in two", split_faces(120, 15_000, &params)),
+            (
+                "simulator's own, 3 x 100",
+                simulator_own(100, 14_000, &params),
+            ),
+        ] {
+            println!("{mode}, {}", t.line(name));
+            all.merge(&t);
+        }
+        if params.assume_level {
+            assert_tally(&format!("large corpus, {mode}"), &all, 0.99);
+        } else {
+            println!("{}", all.line(&format!("large corpus, {mode}")));
+            for n in &all.notes {
+                println!("  {n}");
+            }
+            assert!(all.rate() >= 0.99, "{mode}: {:.1} %", 100.0 * all.rate());
+            assert!(
+                500 * all.wrong <= all.in_view + all.out_of_view,
+                "{mode}: {} wrong",
+                all.wrong
+            );
+        }
+    }
+}

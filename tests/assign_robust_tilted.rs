@@ -60,6 +60,19 @@ fn level_placements_are_assigned_right_in_tilted_mode_too() {
     assert_all_right("level placements, tilted mode", &t);
 }
 
+/// 40 rigs × 6 tilted placements (`-- --ignored`): the figure quoted in the report.
+#[test]
+#[ignore]
+fn many_tilted_placements_are_assigned_right_in_tilted_mode() {
+    let t = tilted_corpus(1000..1040, &AssignParams::tilted(), true);
+    println!("{}", t.line("40 rigs of tilted placements, tilted mode"));
+    for n in &t.notes {
+        println!("  {n}");
+    }
+    assert_eq!(t.wrong, 0);
+    assert!(t.rate() >= 0.99, "{:.1} %", 100.0 * t.rate());
+}
+
 #[test]
 fn level_mode_never_assigns_a_tilted_placement_wrong() {
     let t = tilted_corpus(200..210, &AssignParams::default(), true);

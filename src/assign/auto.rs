@@ -99,15 +99,17 @@ impl Default for AssignParams {
 
 impl AssignParams {
     /// Tilted mode for tilted placements (6-DoF): corner angles of 50–130°
-    /// in the positioning scan, faces A and B tilted up to 40° and square
-    /// within 20° under the rough pose, `L_C` within 20° of the plane
-    /// perpendicular to both.
+    /// in the positioning scan, faces A and B tilted up to 30° and square
+    /// within 20° under the rough pose, `L_C` within 45° of the plane
+    /// perpendicular to both (the fitted face planes are only as good as
+    /// the rough pose over the lever arm of the `L` cuts: 2° at 3 m is
+    /// 10 cm, over a cut 0.2–0.3 m below the positioning scan plane).
     pub fn tilted() -> Self {
         AssignParams {
             corner_angle_tolerance_rad: 40f64.to_radians(),
-            horizontal_tolerance_rad: 20f64.to_radians(),
+            horizontal_tolerance_rad: 45f64.to_radians(),
             assume_level: false,
-            max_face_tilt_rad: 40f64.to_radians(),
+            max_face_tilt_rad: 30f64.to_radians(),
             face_angle_tolerance_rad: 20f64.to_radians(),
             ..AssignParams::default()
         }

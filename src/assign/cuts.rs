@@ -91,11 +91,23 @@ impl Cut {
 
     /// Whether the two cuts lie on one line (two pieces of one face): one
     /// line fits the points of both with an RMS residual of at most
-    /// `tolerance_m`.
+    /// `tolerance_m` and not significantly worse than two lines do (the
+    /// bend test of `SPLIT_MIN_F`: two faces at a shallow angle are two).
     pub fn collinear(&self, other: &Cut, tolerance_m: f64) -> bool {
         let mut both = self.sums;
         both.merge(&other.sums);
-        both.fit().is_some_and(|f| f.rms_m <= tolerance_m)
+        let Some(fit) = both.fit() else {
+            return false;
+        };
+        let sse = |f: &LineFit| f.rms_m * f.rms_m * f.n_points as f64;
+        let n = fit.n_points;
+        if n <= 4 {
+            return true;
+        }
+        let apart = sse(&self.fit) + sse(&other.fit);
+        let variance = (apart / (n - 4) as f64).max(SPLIT_NOISE_FLOOR_M * SPLIT_NOISE_FLOOR_M);
+        let f = 0.5 * (sse(&fit) - apart) / variance;
+        fit.rms_m <= tolerance_m && f < SPLIT_MIN_F
     }
 
     /// Number of points (fitted).
