@@ -134,7 +134,7 @@ pub struct Advice {
     /// Fewest beams of any role the candidate gives.
     pub fewest_beams: usize,
     /// The advice in words, e.g. "turn placement 1's target by +30° about
-    /// the vertical: largest bound (pitch) 1.9 → 1.2 mrad".
+    /// the vertical: largest bound (pitch) 1.9 to 1.2 mrad".
     pub words: String,
 }
 
@@ -186,14 +186,14 @@ fn bound_words(before: Option<(usize, f64)>, after: (usize, f64)) -> String {
         Some((axis, value)) if axis == after.0 => {
             let (b_value, unit) = in_units(axis, value);
             format!(
-                "largest bound ({}) {b_value:.2} → {a_value:.2} {unit}",
+                "largest bound ({}) {b_value:.2} to {a_value:.2} {unit}",
                 AXES[axis]
             )
         }
         Some((axis, value)) => {
             let (b_value, b_unit) = in_units(axis, value);
             format!(
-                "largest bound {} {b_value:.2} {b_unit} → {} {a_value:.2} {a_unit}",
+                "largest bound {} {b_value:.2} {b_unit} to {} {a_value:.2} {a_unit}",
                 AXES[axis], AXES[after.0]
             )
         }

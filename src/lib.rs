@@ -9,6 +9,7 @@
 
 pub mod advise;
 pub mod assign;
+pub mod calibrate;
 pub mod error;
 pub mod evaluate;
 pub mod geometry;

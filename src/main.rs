@@ -1,4 +1,5 @@
-//! `dual-lidar-calib`: the command line (and, later, the GUI entry).
+//! `dual-lidar-calib`: the command line and the GUI's entry (`gui`, or no
+//! subcommand).
 
 mod cli;
 

@@ -7,48 +7,23 @@ mod gui_common;
 
 use dual_lidar_calib::gui::{final_pose, Command};
 use dual_lidar_calib::io::session::read_session;
-use dual_lidar_calib::io::{load_capture_dir, read_rough_pose};
-use dual_lidar_calib::pipeline::{combine, solve_capture, PipelineSettings, PlacementOutcome};
-use dual_lidar_calib::refine::{refine, RefineSettings, Refinement};
+use dual_lidar_calib::refine::Refinement;
 use egui_kittest::kittest::Queryable;
 use gui_common::*;
 
-/// Closed form per capture, the mean, then the refinement seeded by it.
+/// The core's entry point on placements `numbers` (1-based), as `solve` runs it.
 fn direct(numbers: &[usize]) -> Refinement {
-    let rough = read_rough_pose(&sample().join("rough.json")).unwrap();
-    let settings = PipelineSettings::default();
-    let outcomes: Vec<PlacementOutcome> = numbers
+    let dirs: Vec<_> = numbers
         .iter()
-        .map(|n| {
-            let loaded = load_capture_dir(&sample().join(format!("placement_{n}"))).unwrap();
-            let (analysis, solution) = solve_capture(
-                &loaded.capture,
-                loaded.assignment.as_ref(),
-                &rough,
-                &settings,
-            )
-            .unwrap();
-            PlacementOutcome {
-                source: Some(loaded.dir),
-                analysis,
-                solution,
-            }
-        })
+        .map(|n| sample().join(format!("placement_{n}")))
         .collect();
-    let calibration = combine(outcomes).unwrap();
-    let analyses: Vec<_> = calibration.placements.iter().map(|p| &p.analysis).collect();
-    let solutions: Vec<_> = calibration.placements.iter().map(|p| &p.solution).collect();
-    refine(
-        &analyses,
-        &solutions,
-        &calibration.combined.positioning_from_acquisition,
-        &rough,
-        &RefineSettings {
-            z: settings.solve.z,
-            ..RefineSettings::default()
-        },
+    let excluded = (1..=3).filter(|n| !numbers.contains(n)).collect();
+    core_calibrate(
+        &dirs,
+        &sample().join("rough.json"),
+        dual_lidar_calib::refine::RefineMode::Level,
+        excluded,
     )
-    .unwrap()
 }
 
 fn refined(h: &Harness) -> Refinement {
@@ -85,7 +60,9 @@ fn joint_refinement_matches_the_core_and_follows_the_use_in_solve_toggle() {
     let pose = final_pose(app(&h).state()).unwrap();
     assert!(pose_diff(&pose, &want.positioning_from_acquisition) < 1e-12);
     assert!(h.query_by_label("Joint refinement").is_some());
-    assert!(h.query_by_label("1-sigma").is_some());
+    assert!(h.query_by_label("statistical 1σ").is_some());
+    assert!(h.query_by_label("total 1σ").is_some());
+    assert!(h.query_by_label("Uncertainty budget").is_some());
     assert!(h.query_by_label("held").is_some());
     assert!(h.query_by_label_contains("strongest correlation").is_some());
 
@@ -134,4 +111,49 @@ fn joint_refinement_matches_the_core_and_follows_the_use_in_solve_toggle() {
     let s = read_session(&session).unwrap();
     let excluded: Vec<bool> = s.captures.iter().map(|c| c.excluded).collect();
     assert_eq!(excluded, [false, true, false]);
+}
+
+/// The result file without its creation time.
+fn without_created(path: &std::path::Path) -> serde_json::Value {
+    let text = std::fs::read_to_string(path).expect("result written");
+    let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    v.as_object_mut().unwrap().remove("created");
+    v
+}
+
+#[test]
+fn cli_and_gui_write_the_same_result_file() {
+    let dirs: Vec<_> = (1..=3)
+        .map(|n| sample().join(format!("placement_{n}")))
+        .collect();
+    let tmp = tempfile::tempdir().unwrap();
+    let cli_out = tmp.path().join("cli.json");
+    let status = std::process::Command::new(env!("CARGO_BIN_EXE_dual-lidar-calib"))
+        .arg("solve")
+        .args(&dirs)
+        .arg("--rough")
+        .arg(sample().join("rough.json"))
+        .arg("--out")
+        .arg(&cli_out)
+        .output()
+        .expect("run the CLI");
+    assert!(
+        status.status.success(),
+        "{}",
+        String::from_utf8_lossy(&status.stderr)
+    );
+
+    let mut h = harness(options(dirs));
+    settle(&mut h);
+    push(&mut h, Command::SolveAll);
+    settle(&mut h);
+    let gui_out = tmp.path().join("gui.json");
+    push(&mut h, Command::ExportResult(gui_out.clone()));
+    settle(&mut h);
+    let (cli, gui) = (without_created(&cli_out), without_created(&gui_out));
+    assert!(cli["uncertainty_budget"].is_object());
+    assert!(cli["refinement"]["notes"]
+        .as_array()
+        .is_some_and(|n| !n.is_empty()));
+    assert_eq!(cli, gui, "the CLI and the GUI wrote different result files");
 }

@@ -11,9 +11,7 @@ use std::path::{Path, PathBuf};
 use dual_lidar_calib::gui::{final_pose, AppOptions};
 use dual_lidar_calib::io::result_file::read_result;
 use dual_lidar_calib::io::session::read_session;
-use dual_lidar_calib::io::{load_capture_dir, read_rough_pose};
-use dual_lidar_calib::pipeline::{analyse_capture, PipelineSettings};
-use dual_lidar_calib::refine::{refine, RefineMode, RefineSettings, Refinement};
+use dual_lidar_calib::refine::{RefineMode, Refinement};
 use dual_lidar_calib::sim::{simulate, write_simulation_with, SimConfig, WriteOptions};
 use egui_kittest::kittest::Queryable;
 use gui_common::*;
@@ -32,41 +30,9 @@ fn tilted_captures(dir: &Path) -> Vec<PathBuf> {
     sim.captures.iter().map(|c| dir.join(&c.name)).collect()
 }
 
-/// As `run_full` does it: relaxed tolerances, each `assignment.json`, the
-/// refinement seeded by the rough pose.
+/// The core's entry point in 6-DoF mode, as `solve --mode 6dof` runs it.
 fn direct(dirs: &[PathBuf], rough_file: &Path) -> Refinement {
-    let rough = read_rough_pose(rough_file).unwrap();
-    let settings = PipelineSettings::default();
-    let mut relaxed = settings;
-    relaxed.assign.corner_angle_tolerance_rad = 40f64.to_radians();
-    relaxed.assign.horizontal_tolerance_rad = 45f64.to_radians();
-    let analyses: Vec<_> = dirs
-        .iter()
-        .map(|d| {
-            let loaded = load_capture_dir(d).unwrap();
-            analyse_capture(
-                &loaded.capture,
-                loaded.assignment.as_ref(),
-                &rough,
-                &relaxed,
-            )
-            .unwrap()
-        })
-        .collect();
-    let list: Vec<_> = analyses.iter().collect();
-    refine(
-        &list,
-        &[],
-        &rough,
-        &rough,
-        &RefineSettings {
-            mode: RefineMode::Full6Dof,
-            z: settings.solve.z,
-            estimate_shape: Some(false),
-            ..RefineSettings::default()
-        },
-    )
-    .unwrap()
+    core_calibrate(dirs, rough_file, RefineMode::Full6Dof, Vec::new())
 }
 
 #[test]

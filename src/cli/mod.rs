@@ -1,5 +1,6 @@
 //! Command-line front end: one file per subcommand. Parses arguments, calls
-//! the core, prints; no numerics here.
+//! the core (`calibrate` for `solve`, the same entry point the GUI uses),
+//! prints; no numerics here.
 
 #[cfg(feature = "gui")]
 mod gui;
@@ -37,6 +38,8 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         #[cfg(feature = "gui")]
         None => gui::run(gui::GuiArgs::default()),
         #[cfg(not(feature = "gui"))]
-        None => anyhow::bail!("no subcommand given (the GUI comes in a later version); try --help"),
+        None => anyhow::bail!(
+            "no subcommand given (this build has no GUI: built without the `gui` feature); try --help"
+        ),
     }
 }

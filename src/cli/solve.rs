@@ -4,22 +4,14 @@
 use std::path::PathBuf;
 
 use anyhow::Context;
-use dual_lidar_calib::advise::{next_placement, AdviceSetup};
+use dual_lidar_calib::calibrate::{calibrate, CalibrationInput, CalibrationSettings, Check};
 use dual_lidar_calib::geometry::Pose;
-use dual_lidar_calib::io::result_file::{
-    result_file, result_file_full, with_refinement, write_result, ResultFile,
-};
+use dual_lidar_calib::io::result_file::{write_result, ResultFile};
 use dual_lidar_calib::io::{load_capture_dir, read_rough_pose};
-use dual_lidar_calib::pipeline::{
-    analyse_capture, combine, solve_capture, Calibration, PipelineSettings, PlacementAnalysis,
-    PlacementOutcome,
-};
-use dual_lidar_calib::refine::{refine, sensor_sigma_m, RefineMode, RefineSettings, Refinement};
-use dual_lidar_calib::scan::SensorRole;
+use dual_lidar_calib::pipeline::PipelineSettings;
+use dual_lidar_calib::refine::RefineMode;
 use dual_lidar_calib::segment::SegmentMethod;
-use dual_lidar_calib::solve::PlacementSolution;
 use dual_lidar_calib::solve::{Coplanarity, ZPolicy};
-use nalgebra::Isometry3;
 
 /// Arguments of `solve`.
 #[derive(Debug, clap::Args)]
@@ -63,6 +55,35 @@ pub struct SolveArgs {
     /// several placements turned well apart).
     #[arg(long)]
     pub estimate_target_angles: bool,
+    /// Estimate a constant range offset of each lidar (observable with
+    /// tilted placements in 6-DoF mode; weakly with level ones).
+    #[arg(long)]
+    pub estimate_range_offsets: bool,
+    /// Known range correction of the positioning lidar (m): subtracted from
+    /// every range before anything else.
+    #[arg(long, value_name = "M", allow_negative_numbers = true)]
+    pub range_offset_positioning: Option<f64>,
+    /// Known range correction of the acquisition lidar (m).
+    #[arg(long, value_name = "M", allow_negative_numbers = true)]
+    pub range_offset_acquisition: Option<f64>,
+    /// 1-sigma of each lidar's range offset where it is not estimated (m);
+    /// default: the datasheets' ±30 mm (17 mm), or 2 mm for a given correction.
+    #[arg(long, value_name = "M")]
+    pub range_offset_sigma: Option<f64>,
+    /// 1-sigma of the positioning lidar's level (rad; default 0.1° = 0.001745).
+    #[arg(long, value_name = "RAD")]
+    pub level_sigma: Option<f64>,
+    /// 1-sigma of each target face angle when not estimated (rad; default 0.1°).
+    #[arg(long, value_name = "RAD")]
+    pub target_angle_sigma: Option<f64>,
+    /// 1-sigma of a held z (m; default 20 mm from the rough pose, 2 mm with --z).
+    #[arg(long, value_name = "M")]
+    pub z_sigma: Option<f64>,
+    /// Write the result even though this check fails (recorded in the result):
+    /// not-converged, rank-deficient, unobservable, residual-scale,
+    /// far-from-closed-form, level-placements. Repeatable.
+    #[arg(long, value_name = "CHECK")]
+    pub allow: Vec<String>,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -103,18 +124,6 @@ fn settings(args: &SolveArgs) -> anyhow::Result<PipelineSettings> {
     Ok(settings)
 }
 
-fn refine_settings(args: &SolveArgs, settings: &PipelineSettings) -> RefineSettings {
-    RefineSettings {
-        mode: match args.mode {
-            Mode::Level => RefineMode::Level,
-            Mode::SixDof => RefineMode::Full6Dof,
-        },
-        z: settings.solve.z,
-        estimate_shape: Some(args.estimate_target_angles),
-        ..RefineSettings::default()
-    }
-}
-
 /// The captures to solve, with the 1-based numbers left out.
 fn selected(args: &SolveArgs) -> anyhow::Result<(Vec<&PathBuf>, Vec<usize>)> {
     for &n in &args.exclude {
@@ -141,218 +150,92 @@ fn selected(args: &SolveArgs) -> anyhow::Result<(Vec<&PathBuf>, Vec<usize>)> {
     Ok((used, excluded))
 }
 
-/// Prefixes the capture directory unless the error already names a file in it.
-fn in_capture(err: anyhow::Error, dir: &std::path::Path) -> anyhow::Error {
-    if err.to_string().starts_with(&dir.display().to_string()) {
-        err
-    } else {
-        err.context(dir.display().to_string())
+fn non_negative(v: Option<f64>, flag: &str) -> anyhow::Result<Option<f64>> {
+    if let Some(v) = v {
+        anyhow::ensure!(
+            v.is_finite() && v >= 0.0,
+            "{flag} must be a non-negative number, got {v}"
+        );
     }
+    Ok(v)
+}
+
+/// The core's calibration settings from the arguments.
+pub fn calibration_settings(
+    args: &SolveArgs,
+    excluded: Vec<usize>,
+) -> anyhow::Result<CalibrationSettings> {
+    let defaults = CalibrationSettings::default();
+    let allow = args
+        .allow
+        .iter()
+        .map(|name| {
+            Check::from_name(name).ok_or_else(|| {
+                anyhow::anyhow!(
+                    "--allow {name}: no such check (one of {})",
+                    Check::ALL.map(Check::name).join(", ")
+                )
+            })
+        })
+        .collect::<anyhow::Result<Vec<_>>>()?;
+    Ok(CalibrationSettings {
+        pipeline: settings(args)?,
+        mode: match args.mode {
+            Mode::Level => RefineMode::Level,
+            Mode::SixDof => RefineMode::Full6Dof,
+        },
+        refine: !args.no_refine,
+        estimate_target_angles: args.estimate_target_angles,
+        estimate_range_offsets: args.estimate_range_offsets,
+        range_offsets_given_m: [args.range_offset_positioning, args.range_offset_acquisition],
+        range_offset_sigma_m: non_negative(args.range_offset_sigma, "--range-offset-sigma")?,
+        level_sigma_rad: non_negative(args.level_sigma, "--level-sigma")?
+            .unwrap_or(defaults.level_sigma_rad),
+        target_angle_sigma_rad: non_negative(args.target_angle_sigma, "--target-angle-sigma")?
+            .unwrap_or(defaults.target_angle_sigma_rad),
+        z_sigma_m: non_negative(args.z_sigma, "--z-sigma")?,
+        skip_failed: args.skip_failed,
+        excluded,
+        allow,
+        ..defaults
+    })
 }
 
 pub fn run(args: SolveArgs) -> anyhow::Result<()> {
-    let settings = settings(&args)?;
+    let started = std::time::Instant::now();
     let rough = read_rough_pose(&args.rough)?;
-    if args.mode == Mode::SixDof {
-        return run_full(&args, &settings, &rough);
-    }
-    let (captures, excluded) = selected(&args)?;
-    let mut outcomes: Vec<PlacementOutcome> = Vec::new();
-    let mut failures = 0usize;
-    for dir in captures {
-        let solved = load_capture_dir(dir)
-            .map_err(anyhow::Error::from)
-            .and_then(|loaded| {
-                solve_capture(
-                    &loaded.capture,
-                    loaded.assignment.as_ref(),
-                    &rough,
-                    &settings,
-                )
-                .map_err(anyhow::Error::from)
-                .map(|(analysis, solution)| PlacementOutcome {
-                    source: Some(loaded.dir.clone()),
-                    analysis,
-                    solution,
-                })
-            });
-        match solved {
-            Ok(outcome) => outcomes.push(outcome),
-            Err(err) if args.skip_failed => {
-                failures += 1;
-                println!("{}: skipped: {err}", dir.display());
-            }
-            // Loader errors already name the file; solver errors do not.
-            Err(err) => return Err(in_capture(err, dir)),
-        }
-    }
-    anyhow::ensure!(
-        !outcomes.is_empty(),
-        "no placement could be solved ({failures} failed); nothing written"
-    );
-    let calibration = combine(outcomes)?;
-    let mut result = result_file(&calibration, &rough, Some(&args.rough), &settings);
-    if !args.no_refine {
-        let analyses: Vec<_> = calibration.placements.iter().map(|p| &p.analysis).collect();
-        let solutions: Vec<_> = calibration.placements.iter().map(|p| &p.solution).collect();
-        let refine_settings = refine_settings(&args, &settings);
-        let mut refinement = refine(
-            &analyses,
-            &solutions,
-            &calibration.combined.positioning_from_acquisition,
-            &rough,
-            &refine_settings,
-        )
-        .context("joint refinement")?;
-        if !args.estimate_target_angles && analyses.len() >= 3 {
-            refinement.notes.extend(target_check(
-                &analyses,
-                &solutions,
-                &calibration,
-                &rough,
-                &refine_settings,
-            ));
-        }
-        refinement
-            .notes
-            .extend(advice_note(&analyses, &refinement, &refine_settings));
-        let used: Vec<usize> = (0..calibration.placements.len()).collect();
-        result = with_refinement(result, &calibration, &refinement, &used, &excluded);
-    }
-    print_summary(&result, &Pose::from_isometry(&rough));
-    write_result(&args.out, &result).with_context(|| "writing the result".to_string())?;
-    println!("wrote {}", args.out.display());
-    Ok(())
-}
-
-/// With 3+ placements, a second solve with the face angles free: warns when
-/// the target looks out of square by more than the tolerance and 3 sigma.
-fn target_check(
-    analyses: &[&PlacementAnalysis],
-    solutions: &[&PlacementSolution],
-    calibration: &Calibration,
-    rough: &Isometry3<f64>,
-    settings: &RefineSettings,
-) -> Vec<String> {
-    let free = RefineSettings {
-        estimate_shape: Some(true),
-        ..*settings
-    };
-    let Ok(r) = refine(
-        analyses,
-        solutions,
-        &calibration.combined.positioning_from_acquisition,
-        rough,
-        &free,
-    ) else {
-        return Vec::new();
-    };
-    let Some(shape) = r.shape else {
-        return Vec::new();
-    };
-    ["A|B", "A|C", "B|C"]
-        .iter()
-        .zip(shape.dihedral_rad.iter().zip(shape.sigma_rad))
-        .filter(|(_, (angle, sigma))| {
-            let off = (**angle - std::f64::consts::FRAC_PI_2).abs();
-            off > settings.face_angle_tolerance_rad && off > 3.0 * sigma
-        })
-        .map(|(name, (angle, sigma))| {
-            format!(
-                "target faces {name} seem to meet at {:.2}° ± {:.2}°, not 90°: check the target or solve with --estimate-target-angles",
-                angle.to_degrees(),
-                sigma.to_degrees()
-            )
-        })
-        .collect()
-}
-
-/// Which further placement would shrink the largest bound, in words: the
-/// paper's lidar models with this capture's frames and noise, the floor
-/// just below the lowest estimated face C.
-fn advice_note(
-    analyses: &[&PlacementAnalysis],
-    refinement: &Refinement,
-    settings: &RefineSettings,
-) -> Option<String> {
-    let first = analyses.first()?;
-    let mut setup = AdviceSetup::paper();
-    setup.frames = first.positioning.averaged.n_frames.max(1);
-    setup.sigma_m = [
-        sensor_sigma_m(first, SensorRole::Positioning),
-        sensor_sigma_m(first, SensorRole::Acquisition),
-    ];
-    setup.shape = refinement.shape.is_some();
-    let targets: Vec<Isometry3<f64>> = refinement
-        .placements
-        .iter()
-        .map(|d| d.positioning_from_target)
-        .collect();
-    let lowest = targets
-        .iter()
-        .map(|t| t.translation.vector.z)
-        .fold(f64::INFINITY, f64::min);
-    setup.floor_z_m = lowest.is_finite().then_some(lowest - 0.02);
-    match next_placement(
-        &setup,
-        &refinement.positioning_from_acquisition,
-        &targets,
-        settings.mode,
-    ) {
-        Ok(advice) => advice
-            .first()
-            .map(|a| format!("next placement: {}", a.words)),
-        Err(_) => None,
-    }
-}
-
-/// `--mode 6dof`: tilted placements, all six axes, seeded by the rough pose.
-fn run_full(
-    args: &SolveArgs,
-    settings: &PipelineSettings,
-    rough: &Isometry3<f64>,
-) -> anyhow::Result<()> {
-    anyhow::ensure!(
-        !args.no_refine,
-        "--mode 6dof is a refinement; it cannot run with --no-refine"
-    );
-    let (captures, excluded) = selected(args)?;
-    let mut relaxed = *settings;
-    // Tilted faces: the positioning corner is not square, C not horizontal.
-    relaxed.assign.corner_angle_tolerance_rad = 40f64.to_radians();
-    relaxed.assign.horizontal_tolerance_rad = 45f64.to_radians();
+    let (dirs, excluded) = selected(&args)?;
+    let settings = calibration_settings(&args, excluded)?;
     let mut loaded = Vec::new();
-    for dir in captures {
-        let capture = load_capture_dir(dir)?;
-        let analysis = analyse_capture(
-            &capture.capture,
-            capture.assignment.as_ref(),
-            rough,
-            &relaxed,
-        )
-        .map_err(|e| in_capture(e.into(), dir))?;
-        loaded.push((dir.clone(), analysis));
+    let mut failed = Vec::new();
+    for dir in dirs {
+        match load_capture_dir(dir) {
+            Ok(c) => loaded.push(c),
+            Err(e) if args.skip_failed => failed.push(format!("{}: skipped: {e}", dir.display())),
+            Err(e) => return Err(e.into()),
+        }
     }
-    let analyses: Vec<&PlacementAnalysis> = loaded.iter().map(|(_, a)| a).collect();
-    let refine_settings = refine_settings(args, settings);
-    let mut refinement =
-        refine(&analyses, &[], rough, rough, &refine_settings).context("joint 6-DoF refinement")?;
-    refinement
-        .notes
-        .extend(advice_note(&analyses, &refinement, &refine_settings));
-    let pairs: Vec<(&std::path::Path, &PlacementAnalysis)> =
-        loaded.iter().map(|(d, a)| (d.as_path(), a)).collect();
-    let result = result_file_full(
-        &pairs,
-        &refinement,
-        rough,
-        Some(&args.rough),
-        settings,
-        &excluded,
-    );
-    print_summary(&result, &Pose::from_isometry(rough));
-    write_result(&args.out, &result).with_context(|| "writing the result".to_string())?;
+    let inputs: Vec<CalibrationInput> = loaded
+        .iter()
+        .map(|c| CalibrationInput::new(Some(&c.dir), &c.capture, c.assignment))
+        .collect();
+    for line in &failed {
+        println!("{line}");
+    }
+    let loading = started.elapsed();
+    let calibrated = calibrate(&inputs, &rough, Some(&args.rough), &settings)?;
+    for line in &calibrated.skipped {
+        println!("skipped: {line}");
+    }
+    print_summary(&calibrated.result, &Pose::from_isometry(&rough));
+    write_result(&args.out, &calibrated.result)
+        .with_context(|| "writing the result".to_string())?;
     println!("wrote {}", args.out.display());
+    println!(
+        "time: loading {:.1} ms, {}",
+        loading.as_secs_f64() * 1e3,
+        calibrated.timings.summary()
+    );
     Ok(())
 }
 
@@ -439,6 +322,7 @@ fn print_summary(result: &ResultFile, rough: &Pose) {
             f(sigma.yaw, 1e3, "mrad")
         );
     }
+    print_budget(result);
     println!("estimator: {}", result.estimator);
     let z_words = match result.z_source.as_str() {
         "rough" => "not observable from this target; kept from the rough pose",
@@ -493,4 +377,88 @@ fn print_summary(result: &ResultFile, rough: &Pose) {
     }
     println!("{}", cop_line("f_cop before", &result.f_cop_m.before));
     println!("{}", cop_line("f_cop after", &result.f_cop_m.after));
+}
+
+/// The total 1-sigma, the range offsets and the budget, source by source.
+fn print_budget(result: &ResultFile) {
+    if let Some(sigma) = &result.sigma_total {
+        let f = |v: Option<f64>, k: f64, unit: &str| {
+            v.map_or("held".to_string(), |v| format!("{:.2} {unit}", v * k))
+        };
+        println!(
+            "total 1-σ    x {}  y {}  z {}  roll {}  pitch {}  yaw {}  (statistical + systematic, GUM)",
+            f(sigma.x, 1e3, "mm"),
+            f(sigma.y, 1e3, "mm"),
+            f(sigma.z, 1e3, "mm"),
+            f(sigma.roll, 1e3, "mrad"),
+            f(sigma.pitch, 1e3, "mrad"),
+            f(sigma.yaw, 1e3, "mrad")
+        );
+    }
+    if let Some(o) = &result.range_offset_m {
+        for (name, r) in [
+            ("positioning", &o.positioning),
+            ("acquisition", &o.acquisition),
+        ] {
+            println!(
+                "range offset {name:<12} {:+.2} ± {:.2} mm ({})",
+                r.value * 1e3,
+                r.sigma * 1e3,
+                r.source
+            );
+        }
+    }
+    if let Some(b) = &result.uncertainty_budget {
+        println!("uncertainty budget (1-sigma contribution per axis):");
+        println!(
+            "  {:<34} {:>4} {:>12} {:>8} {:>8} {:>8} {:>10} {:>10} {:>10}",
+            "source",
+            "type",
+            "prior",
+            "x mm",
+            "y mm",
+            "z mm",
+            "roll mrad",
+            "pitch mrad",
+            "yaw mrad"
+        );
+        let row = |name: &str, kind: &str, prior: String, v: [f64; 6]| {
+            println!(
+                "  {name:<34} {kind:>4} {prior:>12} {:>8.2} {:>8.2} {:>8.2} {:>10.2} {:>10.2} {:>10.2}",
+                v[0] * 1e3,
+                v[1] * 1e3,
+                v[2] * 1e3,
+                v[3] * 1e3,
+                v[4] * 1e3,
+                v[5] * 1e3
+            );
+        };
+        for line in &b.sources {
+            let prior = match line.prior_sigma {
+                None => "-".to_string(),
+                Some(p) if line.source.contains("angle") || line.source.contains("level") => {
+                    format!("{:.3}°", p.to_degrees())
+                }
+                Some(p) => format!("{:.1} mm", p * 1e3),
+            };
+            row(
+                &line.source,
+                &line.gum_type,
+                prior,
+                line.contribution.to_array(),
+            );
+        }
+        row(
+            "total (root sum of squares)",
+            "",
+            String::new(),
+            b.total.to_array(),
+        );
+    }
+    if let Some(frame) = &result.parent_frame {
+        println!("parent frame: {frame}");
+    }
+    if !result.checks_loosened.is_empty() {
+        println!("checks loosened: {}", result.checks_loosened.join(", "));
+    }
 }

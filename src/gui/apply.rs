@@ -145,6 +145,10 @@ impl CalibApp {
                 self.state.settings.mode = mode;
                 self.refresh_joint();
             }
+            Command::SetEstimateRangeOffsets(on) => {
+                self.state.settings.estimate_range_offsets = on;
+                self.refresh_joint();
+            }
             Command::SetUseInSolve(id, used) => {
                 if let Some(c) = self.state.capture_mut(id) {
                     c.use_in_solve = used;

@@ -3,14 +3,11 @@
 
 use super::app::CalibApp;
 use super::command::{Command, DialogPurpose};
-use super::export::solved_outcomes;
 use super::worker::Reply;
 use crate::io::capture_dir::ASSIGNMENT_FILE;
-use crate::io::result_file::{result_file, result_file_full, with_refinement, write_result};
+use crate::io::result_file::write_result;
 use crate::io::session::CaptureSource;
 use crate::io::write_assignment;
-use crate::pipeline::combine;
-use crate::refine::RefineMode;
 
 impl CalibApp {
     pub(super) fn save_assignment(&mut self) {
@@ -33,64 +30,25 @@ impl CalibApp {
         });
     }
 
+    /// Writes the result file of the current joint solve: exactly the file
+    /// the core's `calibrate` built (the CLI's `solve` writes the same).
     pub(super) fn export(&mut self, path: std::path::PathBuf) {
-        let Some(rough) = self.state.rough else {
-            self.state.error("nothing to export: no rough pose");
+        let Some(joint) = self.state.current_joint().cloned() else {
+            let why = match self.state.joint.as_ref().map(|j| &j.result) {
+                _ if self.state.refining => {
+                    "the joint solve is still running; export when it is done".to_string()
+                }
+                Some(Err(e)) => format!("not exported: {e}"),
+                _ => "nothing to export: solve the captures first".to_string(),
+            };
+            self.state.error(why);
             return;
         };
-        let outcomes = solved_outcomes(&self.state);
-        let joint = self.state.current_joint().cloned();
-        let full = self.state.settings.mode == RefineMode::Full6Dof;
-        if full && joint.is_none() {
-            self.state
-                .error("nothing to export: the 6-DoF refinement has not succeeded");
-            return;
-        }
-        if !full && outcomes.is_empty() {
-            self.state.error("nothing to export: solve a capture first");
-            return;
-        }
-        let settings = self.state.pipeline_settings(None);
-        let rough_file = self.state.rough_file.clone();
-        let excluded = self.state.excluded_numbers();
         self.ui.export_path = path.display().to_string();
-        self.worker.run(move |_| {
-            let result = match joint {
-                // The refined result: the calibration holds the used
-                // placements only, so `used` is all of them.
-                Some(j) => {
-                    let file = match &j.calibration {
-                        Some(calibration) => {
-                            let file =
-                                result_file(calibration, &rough, rough_file.as_deref(), &settings);
-                            let used: Vec<usize> = (0..calibration.placements.len()).collect();
-                            with_refinement(file, calibration, &j.refinement, &used, &excluded)
-                        }
-                        None => {
-                            let pairs: Vec<_> =
-                                j.analyses.iter().map(|(d, a)| (d.as_path(), a)).collect();
-                            result_file_full(
-                                &pairs,
-                                &j.refinement,
-                                &rough,
-                                rough_file.as_deref(),
-                                &settings,
-                                &excluded,
-                            )
-                        }
-                    };
-                    write_result(&path, &file)
-                }
-                None => combine(outcomes).and_then(|calibration| {
-                    let file = result_file(&calibration, &rough, rough_file.as_deref(), &settings);
-                    write_result(&path, &file)
-                }),
-            };
-            Reply::Wrote {
-                what: "result",
-                result: result.map_err(|e| e.to_string()),
-                path,
-            }
+        self.worker.run(move |_| Reply::Wrote {
+            what: "result",
+            result: write_result(&path, &joint.result).map_err(|e| e.to_string()),
+            path,
         });
     }
 

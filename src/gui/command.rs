@@ -63,6 +63,8 @@ pub enum Command {
     SetUseInSolve(CaptureId, bool),
     /// The joint refinement's mode (level or 6-DoF).
     SetRefineMode(crate::refine::RefineMode),
+    /// Estimate each lidar's range offset in the joint solve.
+    SetEstimateRangeOffsets(bool),
     ExportResult(PathBuf),
     CopyMatrix,
     CopyPose,

@@ -11,24 +11,7 @@ use super::captures_panel::path_field_ui;
 use super::command::{Command, DialogPurpose};
 use super::state::AppState;
 use crate::geometry::Pose;
-use crate::pipeline::PlacementOutcome;
 use crate::solve::{combine_placements, CombinedPose};
-
-/// The used captures (solved, up to date, "use in solve") as the core's
-/// outcomes, in list order (for the joint solve and the result file).
-pub fn solved_outcomes(state: &AppState) -> Vec<PlacementOutcome> {
-    state
-        .used_captures()
-        .filter_map(|c| {
-            let s = c.solution()?;
-            Some(PlacementOutcome {
-                source: c.loaded.as_ref().map(|l| l.dir.clone()),
-                analysis: s.analysis.clone(),
-                solution: s.solution.clone(),
-            })
-        })
-        .collect()
-}
 
 fn used_poses(state: &AppState) -> Vec<Isometry3<f64>> {
     state
@@ -51,22 +34,13 @@ pub fn combined_pose(state: &AppState) -> Option<(Pose, CombinedPose, usize)> {
     ))
 }
 
-/// The pose to export or copy: the joint refinement's when it succeeded on
-/// the current inputs, else (level mode) the one used placement or the mean
-/// of several.
+/// The pose to export or copy: the result of the core's `calibrate` on the
+/// current inputs (the joint refinement), or nothing while it runs or when
+/// it refused.
 pub fn final_pose(state: &AppState) -> Option<Isometry3<f64>> {
-    if let Some(j) = state.current_joint() {
-        return Some(j.refinement.positioning_from_acquisition);
-    }
-    if state.settings.mode == crate::refine::RefineMode::Full6Dof {
-        // No closed form for tilted placements: only the refined pose.
-        return None;
-    }
-    match used_poses(state).as_slice() {
-        [] => None,
-        [one] => Some(*one),
-        many => combine_placements(many).map(|c| c.positioning_from_acquisition),
-    }
+    state
+        .current_joint()
+        .map(|j| j.refinement.positioning_from_acquisition)
 }
 
 /// The 4×4 `positioning_from_acquisition`, row by row.

@@ -8,77 +8,77 @@ use std::sync::Arc;
 
 use super::app::CalibApp;
 use super::command::CaptureId;
-use super::export::solved_outcomes;
-use super::state::{Joint, JointResult};
+use super::state::{AssignmentOrigin, CaptureEntry, Joint, JointResult};
 use super::worker::Reply;
 use crate::assign::Assignment;
+use crate::calibrate::{calibrate, CalibrationInput, CalibrationSettings};
 use crate::io::capture_dir::LoadedCapture;
-use crate::pipeline::{analyse_capture, combine, PipelineSettings, PlacementOutcome};
-use crate::refine::{refine, RefineMode, RefineSettings};
+use crate::pipeline::AssignmentSource;
+use crate::refine::RefineMode;
 
-/// The closed form over the outcomes, then the joint refinement seeded by
-/// its mean, as `dual-lidar-calib solve` does it.
-pub fn refine_joint(
-    outcomes: Vec<PlacementOutcome>,
-    rough: &nalgebra::Isometry3<f64>,
-    settings: &PipelineSettings,
-) -> Result<JointResult, String> {
-    let calibration = combine(outcomes).map_err(|e| e.to_string())?;
-    let analyses: Vec<_> = calibration.placements.iter().map(|p| &p.analysis).collect();
-    let solutions: Vec<_> = calibration.placements.iter().map(|p| &p.solution).collect();
-    let refinement = refine(
-        &analyses,
-        &solutions,
-        &calibration.combined.positioning_from_acquisition,
-        rough,
-        &RefineSettings {
-            z: settings.solve.z,
-            ..RefineSettings::default()
-        },
-    )
-    .map_err(|e| format!("joint refinement: {e}"))?;
-    Ok(JointResult {
-        calibration: Some(calibration),
-        analyses: Vec::new(),
-        refinement,
-    })
+/// One used capture as the joint solve takes it.
+pub struct JointItem {
+    pub loaded: Arc<LoadedCapture>,
+    pub assignment: Assignment,
+    pub source: AssignmentSource,
+    pub forced_root: Option<usize>,
 }
 
-/// The 6-DoF refinement seeded by the rough pose, as `dual-lidar-calib solve
-/// --mode 6dof` does it: each capture analysed with the relaxed assignment
-/// tolerances of tilted faces, no closed form.
-pub fn refine_joint_full(
-    captures: Vec<(Arc<LoadedCapture>, Assignment)>,
-    rough: &nalgebra::Isometry3<f64>,
-    settings: &PipelineSettings,
-) -> Result<JointResult, String> {
-    let mut relaxed = *settings;
-    // Tilted faces: the positioning corner is not square, C not horizontal.
-    relaxed.assign.corner_angle_tolerance_rad = 40f64.to_radians();
-    relaxed.assign.horizontal_tolerance_rad = 45f64.to_radians();
-    let mut analyses: Vec<(PathBuf, _)> = Vec::new();
-    for (loaded, assignment) in captures {
-        let analysis = analyse_capture(&loaded.capture, Some(&assignment), rough, &relaxed)
-            .map_err(|e| format!("{}: {e}", loaded.dir.display()))?;
-        analyses.push((loaded.dir.clone(), analysis));
+impl JointItem {
+    /// The capture with the assignment the joint solve uses in `mode`.
+    pub fn of(c: &CaptureEntry, mode: RefineMode) -> Option<JointItem> {
+        let loaded = c.loaded.clone()?;
+        let (assignment, source) = match mode {
+            RefineMode::Level => {
+                let s = c.solution()?;
+                (s.analysis.assignment, s.analysis.assignment_source)
+            }
+            RefineMode::Full6Dof => (
+                c.joint_assignment()?,
+                if c.origin == AssignmentOrigin::Auto {
+                    AssignmentSource::Auto
+                } else {
+                    AssignmentSource::Given
+                },
+            ),
+        };
+        Some(JointItem {
+            loaded,
+            assignment,
+            source,
+            forced_root: c.forced_root,
+        })
     }
-    let list: Vec<_> = analyses.iter().map(|(_, a)| a).collect();
-    let refinement = refine(
-        &list,
-        &[],
-        rough,
-        rough,
-        &RefineSettings {
-            mode: RefineMode::Full6Dof,
-            z: settings.solve.z,
-            ..RefineSettings::default()
-        },
-    )
-    .map_err(|e| format!("joint 6-DoF refinement: {e}"))?;
+}
+
+/// The core's one calibration entry point over the used captures, as
+/// `dual-lidar-calib solve` calls it: closed form, joint refinement, checks,
+/// budget and the result file export writes.
+pub fn calibrate_joint(
+    items: &[JointItem],
+    rough: &nalgebra::Isometry3<f64>,
+    rough_file: Option<&std::path::Path>,
+    settings: &CalibrationSettings,
+) -> Result<JointResult, String> {
+    let inputs: Vec<CalibrationInput> = items
+        .iter()
+        .map(|i| CalibrationInput {
+            source: Some(i.loaded.dir.as_path()),
+            capture: &i.loaded.capture,
+            assignment: Some(i.assignment),
+            assignment_source: i.source,
+            forced_root: i.forced_root,
+        })
+        .collect();
+    let c = calibrate(&inputs, rough, rough_file, settings).map_err(|e| e.to_string())?;
+    let refinement = c
+        .refinement
+        .ok_or_else(|| "the joint refinement did not run".to_string())?;
     Ok(JointResult {
-        calibration: None,
-        analyses,
+        calibration: c.calibration,
+        analyses: c.analyses,
         refinement,
+        result: c.result,
     })
 }
 
@@ -99,33 +99,32 @@ impl CalibApp {
         }
         let mode = self.state.settings.mode;
         if let Some(j) = &self.state.joint {
-            if j.mode == mode && j.inputs == inputs && j.excluded == excluded {
+            if j.mode == mode
+                && j.inputs == inputs
+                && j.excluded == excluded
+                && j.settings == self.state.calibration_settings()
+            {
                 return;
             }
         }
         let Some(rough) = self.state.rough else {
             return;
         };
-        let outcomes = solved_outcomes(&self.state);
-        let captures: Vec<_> = inputs
+        let items: Vec<JointItem> = inputs
             .iter()
-            .filter_map(|(id, _)| {
-                let c = self.state.capture(*id)?;
-                Some((c.loaded.clone()?, c.joint_assignment()?))
-            })
+            .filter_map(|(id, _)| JointItem::of(self.state.capture(*id)?, mode))
             .collect();
-        let settings = self.state.pipeline_settings(None);
+        let settings = self.state.calibration_settings();
+        let rough_file: Option<PathBuf> = self.state.rough_file.clone();
         self.state.refine_generation += 1;
         self.state.refining = true;
         let generation = self.state.refine_generation;
+        let ran_with = settings.clone();
         self.worker.run(move |_| Reply::Refined {
             generation,
             mode,
-            result: match mode {
-                RefineMode::Level => refine_joint(outcomes, &rough, &settings),
-                RefineMode::Full6Dof => refine_joint_full(captures, &rough, &settings),
-            }
-            .map(Arc::new),
+            settings: ran_with,
+            result: calibrate_joint(&items, &rough, rough_file.as_deref(), &settings).map(Arc::new),
             inputs,
             excluded,
         });
@@ -145,6 +144,7 @@ impl CalibApp {
         mode: RefineMode,
         inputs: Vec<(CaptureId, u64)>,
         excluded: Vec<usize>,
+        settings: CalibrationSettings,
         result: Result<Arc<JointResult>, String>,
     ) {
         if generation != self.state.refine_generation {
@@ -164,6 +164,7 @@ impl CalibApp {
             mode,
             inputs,
             excluded,
+            settings,
             result,
         });
         // Inputs may have changed while it ran.

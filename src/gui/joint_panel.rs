@@ -13,6 +13,8 @@ use crate::refine::{direction_words, RefineMode, AXES};
 /// The mode choice's labels.
 pub const LEVEL_LABEL: &str = "level (paper)";
 pub const SIXDOF_LABEL: &str = "6-DoF (tilted target)";
+/// The range-offset checkbox's label.
+pub const ESTIMATE_OFFSETS_LABEL: &str = "estimate range offsets";
 
 /// Whether the section has anything to show.
 pub fn has_joint(state: &AppState) -> bool {
@@ -43,6 +45,14 @@ pub fn joint_ui(ui: &mut egui::Ui, state: &AppState, commands: &mut Vec<Command>
             }
         }
     });
+    let mut estimate = state.settings.estimate_range_offsets;
+    if ui
+        .checkbox(&mut estimate, ESTIMATE_OFFSETS_LABEL)
+        .on_hover_text("a constant range offset per lidar as unknowns: well observed with tilted placements (6-DoF), weakly with level ones; otherwise the datasheet's ±30 mm enters the budget")
+        .changed()
+    {
+        commands.push(Command::SetEstimateRangeOffsets(estimate));
+    }
     let current = state.current_joint();
     ui.horizontal_wrapped(|ui| {
         if state.refining {
@@ -53,9 +63,7 @@ pub fn joint_ui(ui: &mut egui::Ui, state: &AppState, commands: &mut Vec<Command>
                 Some(j) => {
                     if let Err(e) = &j.result {
                         ui.label(RichText::new(e).color(ui.visuals().error_fg_color));
-                        if state.settings.mode == RefineMode::Level {
-                            ui.weak("(export and copy use the closed form)");
-                        }
+                        ui.weak("(nothing is exported)");
                     }
                 }
                 None if state.settings.mode == RefineMode::Full6Dof => {
@@ -72,7 +80,17 @@ pub fn joint_ui(ui: &mut egui::Ui, state: &AppState, commands: &mut Vec<Command>
     }
     placements_ui(ui, state, current.map(|j| j.as_ref()), commands);
     if let Some(j) = current {
+        budget_ui(ui, j);
         notes_ui(ui, j);
+    }
+}
+
+/// A sigma in the unit of its axis's value: mm, or degrees.
+fn sigma_text(k: usize, s: Option<f64>) -> String {
+    match s {
+        Some(s) if k < 3 => format!("±{:.2} mm", s * 1e3),
+        Some(s) => format!("±{:.3}°", s.to_degrees()),
+        None => "held".into(),
     }
 }
 
@@ -82,36 +100,30 @@ fn pose_sigma_ui(ui: &mut egui::Ui, state: &AppState, j: &JointResult) {
     let rough = state
         .rough
         .map(|p| display_values(&Pose::from_isometry(&p)));
-    let names = super::result_panel::POSE_ROWS;
-    egui::Grid::new("joint_pose")
-        .num_columns(4)
-        .striped(true)
-        .spacing([14.0, 3.0])
-        .show(ui, |ui| {
-            ui.label("");
-            ui.strong("refined");
-            ui.strong("1-sigma");
-            ui.strong("change");
-            ui.end_row();
-            for k in 0..6 {
-                let decimals = if k < 3 { 1 } else { 3 };
-                ui.label(names[k]);
-                ui.monospace(RichText::new(format!("{:>9.decimals$}", refined[k])).strong());
-                match r.sigma[k] {
-                    // mm for x, y, z; mrad for the angles.
-                    Some(s) if k < 3 => ui.monospace(format!("±{:.2} mm", s * 1e3)),
-                    Some(s) => ui.monospace(format!("±{:.2} mrad", s * 1e3)),
-                    None => ui.monospace("held"),
-                };
-                match rough {
-                    Some(rough) => ui.monospace(format!("{:>+8.decimals$}", refined[k] - rough[k])),
-                    None => ui.label(""),
-                };
-                ui.end_row();
-            }
-        });
+    let total = j
+        .result
+        .sigma_total
+        .map(|t| [t.x, t.y, t.z, t.roll, t.pitch, t.yaw]);
+    // Wide tables scroll sideways instead of widening the panel over the scans.
+    egui::ScrollArea::horizontal()
+        .id_salt("joint_pose_scroll")
+        .show(ui, |ui| pose_grid_ui(ui, r, &refined, rough, total));
     if r.mode == RefineMode::Full6Dof {
         ui.label("z estimated from tilted placements");
+    }
+    if let Some(frame) = &j.result.parent_frame {
+        ui.label(format!("parent frame: {frame}"));
+    }
+    if let Some(o) = &j.result.range_offset_m {
+        ui.label(format!(
+            "range offsets: positioning {:+.1} ± {:.1} mm ({}), acquisition {:+.1} ± {:.1} mm ({})",
+            o.positioning.value * 1e3,
+            o.positioning.sigma * 1e3,
+            o.positioning.source,
+            o.acquisition.value * 1e3,
+            o.acquisition.sigma * 1e3,
+            o.acquisition.source
+        ));
     }
     if let Some((a, b, rho)) = r.strongest_correlation {
         ui.label(format!(
@@ -129,6 +141,109 @@ fn pose_sigma_ui(ui: &mut egui::Ui, state: &AppState, j: &JointResult) {
             ", not converged"
         }
     ));
+}
+
+type Axes6 = [f64; 6];
+
+fn pose_grid_ui(
+    ui: &mut egui::Ui,
+    r: &crate::refine::Refinement,
+    refined: &Axes6,
+    rough: Option<Axes6>,
+    total: Option<[Option<f64>; 6]>,
+) {
+    let names = super::result_panel::POSE_ROWS;
+    egui::Grid::new("joint_pose")
+        .num_columns(5)
+        .striped(true)
+        .spacing([14.0, 3.0])
+        .show(ui, |ui| {
+            ui.label("");
+            ui.strong("refined");
+            ui.strong("statistical 1σ")
+                .on_hover_text("type A: what the range noise of these captures gives");
+            ui.strong(TOTAL_SIGMA_LABEL).on_hover_text(
+                "statistical plus every systematic source (range offsets, level, target angles, held z), GUM",
+            );
+            ui.strong("change").on_hover_text("refined minus rough");
+            ui.end_row();
+            for k in 0..6 {
+                let decimals = if k < 3 { 1 } else { 3 };
+                let unit = if k < 3 { " mm" } else { "°" };
+                ui.label(names[k]);
+                ui.monospace(RichText::new(format!("{:>9.decimals$}", refined[k])).strong());
+                ui.monospace(sigma_text(k, r.sigma[k]));
+                ui.monospace(
+                    RichText::new(sigma_text(k, total.and_then(|t| t[k]))).strong(),
+                );
+                match rough {
+                    Some(rough) => {
+                        ui.monospace(format!("{:>+8.decimals$}{unit}", refined[k] - rough[k]))
+                    }
+                    None => ui.label(""),
+                };
+                ui.end_row();
+            }
+        });
+}
+
+/// The label of the total-uncertainty column.
+pub const TOTAL_SIGMA_LABEL: &str = "total 1σ";
+/// The heading of the budget table.
+pub const BUDGET_HEADING: &str = "Uncertainty budget";
+
+/// Each source's 1-sigma contribution per axis (mm, degrees).
+fn budget_ui(ui: &mut egui::Ui, j: &JointResult) {
+    let Some(b) = &j.result.uncertainty_budget else {
+        return;
+    };
+    egui::CollapsingHeader::new(BUDGET_HEADING)
+        .default_open(true)
+        .show(ui, |ui| {
+            egui::ScrollArea::horizontal()
+                .id_salt("joint_budget_scroll")
+                .show(ui, |ui| budget_grid_ui(ui, b));
+        });
+}
+
+fn budget_grid_ui(ui: &mut egui::Ui, b: &crate::io::result_budget::BudgetRecord) {
+    egui::Grid::new("joint_budget")
+        .num_columns(8)
+        .striped(true)
+        .spacing([10.0, 2.0])
+        .show(ui, |ui| {
+            ui.strong("source");
+            ui.strong("prior");
+            for h in ["x mm", "y mm", "z mm", "roll °", "pitch °", "yaw °"] {
+                ui.strong(h);
+            }
+            ui.end_row();
+            let row = |ui: &mut egui::Ui, v: [f64; 6]| {
+                for (k, value) in v.iter().enumerate() {
+                    if k < 3 {
+                        ui.monospace(format!("{:.2}", value * 1e3));
+                    } else {
+                        ui.monospace(format!("{:.3}", value.to_degrees()));
+                    }
+                }
+            };
+            for line in &b.sources {
+                ui.label(format!("{} ({})", line.source, line.gum_type));
+                ui.monospace(match line.prior_sigma {
+                    None => "-".to_string(),
+                    Some(p) if line.source.contains("angle") || line.source.contains("level") => {
+                        format!("{:.2}°", p.to_degrees())
+                    }
+                    Some(p) => format!("{:.1} mm", p * 1e3),
+                });
+                row(ui, line.contribution.to_array());
+                ui.end_row();
+            }
+            ui.strong("total");
+            ui.label("");
+            row(ui, b.total.to_array());
+            ui.end_row();
+        });
 }
 
 /// One row per solved capture: its toggle, and its residuals when used.

@@ -79,8 +79,9 @@ impl CalibApp {
                 mode,
                 inputs,
                 excluded,
+                settings,
                 result,
-            } => self.refined(generation, mode, inputs, excluded, result),
+            } => self.refined(generation, mode, inputs, excluded, settings, result),
             Reply::Rough { path, result } => match result {
                 Ok(rough) => {
                     self.state.rough = Some(rough);

@@ -177,7 +177,8 @@ impl CaptureEntry {
     }
 }
 
-/// The joint refinement over the used placements, as the core returned it.
+/// The joint refinement over the used placements, as the core's
+/// `calibrate` returned it: the result file export writes, and its parts.
 #[derive(Debug, Clone)]
 pub struct JointResult {
     /// Level mode: the closed form over the used placements (their order), the seed.
@@ -185,6 +186,8 @@ pub struct JointResult {
     /// 6-DoF mode: each used capture's directory and analysis (their order).
     pub analyses: Vec<(PathBuf, PlacementAnalysis)>,
     pub refinement: Refinement,
+    /// The result file (export writes exactly this).
+    pub result: crate::io::result_file::ResultFile,
 }
 
 /// The last joint refinement and what it was run on.
@@ -196,6 +199,8 @@ pub struct Joint {
     pub inputs: Vec<(CaptureId, u64)>,
     /// 1-based list numbers of the captures left out.
     pub excluded: Vec<usize>,
+    /// The settings it ran with.
+    pub settings: crate::calibrate::CalibrationSettings,
     pub result: Result<Arc<JointResult>, String>,
 }
 
@@ -323,7 +328,8 @@ impl AppState {
         let joint = self.joint.as_ref()?;
         let current = joint.mode == self.settings.mode
             && joint.inputs == self.joint_inputs()
-            && joint.excluded == self.excluded_numbers();
+            && joint.excluded == self.excluded_numbers()
+            && joint.settings == self.calibration_settings();
         joint
             .result
             .as_ref()
@@ -341,6 +347,18 @@ impl AppState {
 
     pub fn check_limits(&self) -> CheckLimits {
         CheckLimits::from(&self.solve_settings())
+    }
+
+    /// The calibration settings of the joint solve and the export (the
+    /// same core settings the CLI builds from its flags).
+    pub fn calibration_settings(&self) -> crate::calibrate::CalibrationSettings {
+        crate::calibrate::CalibrationSettings {
+            pipeline: self.pipeline_settings(None),
+            mode: self.settings.mode,
+            estimate_range_offsets: self.settings.estimate_range_offsets,
+            excluded: self.excluded_numbers(),
+            ..crate::calibrate::CalibrationSettings::default()
+        }
     }
 
     /// The pipeline settings for one capture (its forced root).

@@ -3,6 +3,7 @@
 pub mod assignment_file;
 pub mod atomic;
 pub mod capture_dir;
+pub mod result_budget;
 pub mod result_file;
 pub mod rough;
 pub mod session;

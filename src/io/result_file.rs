@@ -170,6 +170,24 @@ pub struct ResultFile {
     pub sigma: Option<SigmaRecord>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub refinement: Option<RefinementRecord>,
+    /// Each lidar's range offset: estimated, given or a prior.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub range_offset_m: Option<super::result_budget::RangeOffsetsRecord>,
+    /// Statistical and systematic 1-sigma combined (the budget's total).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sigma_total: Option<SigmaRecord>,
+    /// Each source's contribution per axis.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub uncertainty_budget: Option<super::result_budget::BudgetRecord>,
+    /// What the parent frame is (and what it is assumed to be).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub parent_frame: Option<String>,
+    /// Per-frame range noise measured on the target beams (first placement).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub measured_noise_m: Option<super::result_budget::NoiseRecord>,
+    /// Checks the operator loosened for this result (`--allow`).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub checks_loosened: Vec<String>,
     pub inputs: InputsRecord,
     pub software: String,
     pub version: String,
@@ -306,6 +324,12 @@ pub fn result_file(
         estimator: "closed form".into(),
         sigma: None,
         refinement: None,
+        range_offset_m: None,
+        sigma_total: None,
+        uncertainty_budget: None,
+        parent_frame: None,
+        measured_noise_m: None,
+        checks_loosened: Vec::new(),
         inputs: InputsRecord {
             captures: calibration
                 .placements

@@ -176,6 +176,9 @@ pub struct SessionSettings {
     /// The joint refinement's mode: level (the paper's) or 6-DoF (tilted target).
     #[serde(default)]
     pub mode: RefineMode,
+    /// Estimate each lidar's range offset in the joint refinement.
+    #[serde(default)]
+    pub estimate_range_offsets: bool,
 }
 
 impl Default for SessionSettings {
@@ -185,6 +188,7 @@ impl Default for SessionSettings {
             z: SessionZ::default(),
             min_points_per_face: crate::solve::SolveSettings::default().min_points_per_face,
             mode: RefineMode::default(),
+            estimate_range_offsets: false,
         }
     }
 }

@@ -5,16 +5,21 @@
 //! each averaged beam's range against the range predicted to its face,
 //! weighted by its standard deviation, under a Cauchy loss.
 
+mod budget;
 mod covariance;
+mod footprint;
 mod model;
 mod observations;
 mod problem;
 mod seed;
 
+pub use budget::{budget, Budget, BudgetLine, BudgetSource, Priors, DATASHEET_OFFSET_SIGMA_M};
 pub use covariance::{
     correlation, direction_words, observability, strongest_correlation, Observability, AXES,
 };
-pub use model::{isometry, pose_vector, predicted_range, Face, Observation, State, TargetShape};
+pub use model::{
+    isometry, pose_vector, predicted_range, sensor_index, Face, Observation, State, TargetShape,
+};
 pub use observations::{
     observations, sensor_sigma_m, DEFAULT_ACQUISITION_SIGMA_M, DEFAULT_POSITIONING_SIGMA_M,
 };
@@ -59,6 +64,13 @@ pub struct RefineSettings {
     pub face_angle_tolerance_rad: f64,
     /// Flag a placement whose residual RMS exceeds this many times the median.
     pub outlier_ratio: f64,
+    /// Estimate a constant range offset per lidar.
+    pub estimate_range_offsets: bool,
+    /// The priors of what is held, for the uncertainty budget.
+    pub priors: Priors,
+    /// Full beam divergence `[positioning, acquisition]` (rad): beams whose
+    /// footprint straddles a face edge are left out; 0 = thin rays.
+    pub beam_divergence_rad: [f64; 2],
 }
 
 impl Default for RefineSettings {
@@ -71,6 +83,9 @@ impl Default for RefineSettings {
             max_iterations: 50,
             face_angle_tolerance_rad: 0.5f64.to_radians(),
             outlier_ratio: 2.0,
+            estimate_range_offsets: false,
+            priors: Priors::default(),
+            beam_divergence_rad: [0.0; 2],
         }
     }
 }
@@ -118,6 +133,10 @@ pub struct Refinement {
     /// The target shape used (estimated, or perfect when held).
     pub target_shape: TargetShape,
     pub placements: Vec<PlacementDiagnostics>,
+    /// Estimated range offsets `[positioning, acquisition]` as (value, 1-sigma) (m).
+    pub range_offsets_m: [Option<(f64, f64)>; 2],
+    /// Statistical and systematic uncertainty, source by source.
+    pub budget: Budget,
     /// `sqrt(Σ s² / (m − n))` over the inliers: 1 when the noise model fits.
     pub residual_scale: f64,
     pub report: SolveReport,
@@ -157,8 +176,10 @@ pub fn refine_problem(
     // them, and they all pull one way. Give each beam the face that predicts
     // its range best, then solve again.
     let (relabelled, moved) = relabel(problem, &state);
-    let problem = &relabelled;
-    let report = if moved > 0 {
+    let (trimmed, straddling) =
+        footprint::without_straddling(&relabelled, &state, settings.beam_divergence_rad);
+    let problem = &trimmed;
+    let report = if moved > 0 || straddling > 0 {
         let second = problem.solve(&mut state, settings.max_iterations);
         SolveReport {
             iterations: first.iterations + second.iterations,
@@ -203,6 +224,24 @@ pub fn refine_problem(
     let observability = covariance::observability(&covariance, &estimated);
     let shape = shape_estimate(problem, &state, &covariance_full);
     let placements = diagnostics(problem, &state, &residuals, settings);
+    let range_offsets_m = std::array::from_fn(|i| {
+        let k = problem
+            .free
+            .iter()
+            .position(|s| *s == Slot::RangeOffset(i))?;
+        Some((
+            state.range_offsets_m[i],
+            covariance_full[(k, k)].max(0.0).sqrt(),
+        ))
+    });
+    let budget = budget::budget(
+        problem,
+        &state,
+        &covariance,
+        &settings.priors,
+        settings.mode == RefineMode::Level,
+        INLIER_LIMIT * settings.loss_scale,
+    );
     let mut refinement = Refinement {
         positioning_from_acquisition: isometry(&state.extrinsic),
         mode: settings.mode,
@@ -215,6 +254,8 @@ pub fn refine_problem(
         shape,
         target_shape: TargetShape::from_array(state.shape),
         placements,
+        range_offsets_m,
+        budget,
         residual_scale,
         report,
         notes: Vec::new(),
@@ -223,6 +264,11 @@ pub fn refine_problem(
     if moved > 0 {
         refinement.notes.push(format!(
             "{moved} beam(s) at segment ends fit a neighbouring face better and were moved to it"
+        ));
+    }
+    if straddling > 0 {
+        refinement.notes.push(format!(
+            "{straddling} beam(s) whose footprint straddles a face edge were left out of the fit"
         ));
     }
     Ok(refinement)
@@ -234,16 +280,16 @@ fn relabel(problem: &Problem, state: &State) -> (Problem, usize) {
     let mut out = problem.clone();
     let mut moved = 0;
     for obs in &mut out.observations {
-        let Some(target) = state.targets.get(obs.placement) else {
+        if state.targets.get(obs.placement).is_none() {
             continue;
-        };
+        }
         let faces: &[Face] = match obs.sensor {
             crate::scan::SensorRole::Positioning => &[Face::A, Face::B],
             crate::scan::SensorRole::Acquisition => &Face::ALL,
         };
         let fit = |face: Face| {
             let o = Observation { face, ..*obs };
-            model::normalized_residual(&o, &state.extrinsic, target, &state.shape).abs()
+            model::normalized_residual(&o, state).abs()
         };
         let current = fit(obs.face);
         if let Some(best) = faces
@@ -296,7 +342,9 @@ fn diagnostics(
         .iter()
         .enumerate()
         .map(|(j, t)| {
-            let target = isometry(t);
+            let target = state
+                .positioning_from_target(j)
+                .unwrap_or_else(|| isometry(t));
             let mut sums = [0.0; 2];
             let mut counts = [0usize; 2];
             let mut norm_sum = 0.0;
@@ -424,9 +472,13 @@ pub fn refine(
         RefineMode::Level => seed_level(closed_form, seed_extrinsic, settings.z)?,
         RefineMode::Full6Dof => seed_full(analyses, rough)?,
     };
+    let mut free = free_slots(settings.mode, analyses.len(), shape);
+    if settings.estimate_range_offsets {
+        free.extend([Slot::RangeOffset(0), Slot::RangeOffset(1)]);
+    }
     let problem = Problem {
         observations: all,
-        free: free_slots(settings.mode, analyses.len(), shape),
+        free,
         loss_scale: settings.loss_scale,
     };
     refine_problem(&problem, state, settings)

@@ -80,14 +80,40 @@ impl TargetShape {
 }
 
 /// Everything the ranges depend on: the extrinsic and every target pose,
-/// each as `[x, y, z, roll, pitch, yaw]` (m, rad, REP-103), and the shape.
-#[derive(Debug, Clone, PartialEq)]
+/// each as `[x, y, z, roll, pitch, yaw]` (m, rad, REP-103), the shape, each
+/// lidar's constant range offset and the positioning lidar's tilt.
+#[derive(Debug, Clone, PartialEq, Default)]
 pub struct State {
     /// `positioning_from_acquisition`.
     pub extrinsic: [f64; 6],
-    /// `positioning_from_target` per placement.
+    /// `level_from_target` per placement: the target pose in the positioning
+    /// frame as if that lidar were level (the same as `positioning_from_target`
+    /// while `tilt_rad` is zero).
     pub targets: Vec<[f64; 6]>,
     pub shape: [f64; 3],
+    /// Constant range offset of each lidar, `[positioning, acquisition]` (m):
+    /// a lidar reports `true range + offset`.
+    pub range_offsets_m: [f64; 2],
+    /// Roll and pitch (rad) of the positioning lidar against the targets'
+    /// vertical (`level_from_positioning`), for level mode; zero = level.
+    pub tilt_rad: [f64; 2],
+}
+
+impl State {
+    /// `positioning_from_target` of placement `j` (the tilt applied).
+    pub fn positioning_from_target(&self, j: usize) -> Option<Isometry3<f64>> {
+        let target = isometry(self.targets.get(j)?);
+        Some(if self.tilt_rad == [0.0, 0.0] {
+            target
+        } else {
+            self.level_from_positioning().inverse() * target
+        })
+    }
+
+    /// The positioning lidar's tilt as an isometry (`level_from_positioning`).
+    pub fn level_from_positioning(&self) -> Isometry3<f64> {
+        isometry(&[0.0, 0.0, 0.0, self.tilt_rad[0], self.tilt_rad[1], 0.0])
+    }
 }
 
 /// A pose vector `[x, y, z, roll, pitch, yaw]` as an isometry.
@@ -128,26 +154,28 @@ pub fn predicted_range(
     Some((d - n.dot(&origin.coords)) / denom)
 }
 
-/// `(measured − predicted) / σ` for one observation, from raw vectors.
-pub fn normalized_residual(
-    obs: &Observation,
-    extrinsic: &[f64; 6],
-    target: &[f64; 6],
-    shape: &[f64; 3],
-) -> f64 {
+/// Index of a lidar in `[positioning, acquisition]` arrays.
+pub fn sensor_index(sensor: SensorRole) -> usize {
+    match sensor {
+        SensorRole::Positioning => 0,
+        SensorRole::Acquisition => 1,
+    }
+}
+
+/// `(measured − predicted − offset) / σ` for one observation; 0 when its
+/// placement is not in the state.
+pub fn normalized_residual(obs: &Observation, state: &State) -> f64 {
+    let Some(target) = state.positioning_from_target(obs.placement) else {
+        return 0.0;
+    };
     let sensor_pose = match obs.sensor {
         SensorRole::Positioning => Isometry3::identity(),
-        SensorRole::Acquisition => isometry(extrinsic),
+        SensorRole::Acquisition => isometry(&state.extrinsic),
     };
-    let normals = TargetShape::from_array(*shape).normals();
-    match predicted_range(
-        &sensor_pose,
-        &isometry(target),
-        &normals,
-        obs.face,
-        obs.bearing_rad,
-    ) {
-        Some(r) if r.is_finite() => (obs.range_m - r) / obs.sigma_m,
+    let normals = TargetShape::from_array(state.shape).normals();
+    let offset = state.range_offsets_m[sensor_index(obs.sensor)];
+    match predicted_range(&sensor_pose, &target, &normals, obs.face, obs.bearing_rad) {
+        Some(r) if r.is_finite() => (obs.range_m - r - offset) / obs.sigma_m,
         // Parallel or behind: a large residual that the robust loss caps.
         _ => 1e6,
     }

@@ -8,7 +8,7 @@
 
 use nalgebra::{DMatrix, DVector};
 
-use super::model::{normalized_residual, Observation, State};
+use super::model::{normalized_residual, sensor_index, Observation, State};
 use crate::scan::SensorRole;
 
 /// One free parameter.
@@ -20,6 +20,10 @@ pub enum Slot {
     Target(usize, usize),
     /// Component `0..3` of the target shape (ab, ac, bc).
     Shape(usize),
+    /// The range offset of lidar `0` (positioning) or `1` (acquisition).
+    RangeOffset(usize),
+    /// Roll (`0`) or pitch (`1`) of the positioning lidar against the vertical.
+    Tilt(usize),
 }
 
 /// Observations and the free parameters.
@@ -56,6 +60,8 @@ impl Problem {
             Slot::Extrinsic(i) => state.extrinsic[i],
             Slot::Target(j, i) => state.targets[j][i],
             Slot::Shape(i) => state.shape[i],
+            Slot::RangeOffset(i) => state.range_offsets_m[i],
+            Slot::Tilt(i) => state.tilt_rad[i],
         }
     }
 
@@ -64,6 +70,8 @@ impl Problem {
             Slot::Extrinsic(i) => state.extrinsic[i] = value,
             Slot::Target(j, i) => state.targets[j][i] = value,
             Slot::Shape(i) => state.shape[i] = value,
+            Slot::RangeOffset(i) => state.range_offsets_m[i] = value,
+            Slot::Tilt(i) => state.tilt_rad[i] = value,
         }
     }
 
@@ -77,10 +85,7 @@ impl Problem {
     }
 
     fn residual(obs: &Observation, state: &State) -> f64 {
-        match state.targets.get(obs.placement) {
-            Some(target) => normalized_residual(obs, &state.extrinsic, target, &state.shape),
-            None => 0.0,
-        }
+        normalized_residual(obs, state)
     }
 
     /// Normalised residuals of every observation.
@@ -113,7 +118,8 @@ impl Problem {
             let relevant = match slot {
                 Slot::Extrinsic(_) => obs.sensor == SensorRole::Acquisition,
                 Slot::Target(j, _) => *j == obs.placement,
-                Slot::Shape(_) => true,
+                Slot::Shape(_) | Slot::Tilt(_) => true,
+                Slot::RangeOffset(i) => *i == sensor_index(obs.sensor),
             };
             relevant.then_some((k, *slot))
         })

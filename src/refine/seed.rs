@@ -45,6 +45,7 @@ pub fn seed_level(
         extrinsic: e,
         targets,
         shape: [0.0; 3],
+        ..State::default()
     })
 }
 
@@ -101,5 +102,6 @@ pub fn seed_full(analyses: &[&PlacementAnalysis], rough: &Isometry3<f64>) -> Res
         extrinsic: pose_vector(rough),
         targets,
         shape: [0.0; 3],
+        ..State::default()
     })
 }

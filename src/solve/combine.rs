@@ -1,5 +1,6 @@
 //! Several placements: a plain mean of the per-placement poses with their
-//! spread (the joint refinement comes later).
+//! spread: the paper's combination, and the seed of the joint refinement
+//! (`refine`).
 
 use nalgebra::{Isometry3, Matrix3, Translation3, UnitQuaternion, Vector3};
 

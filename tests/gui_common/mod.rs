@@ -75,7 +75,10 @@ pub fn pose_diff(a: &nalgebra::Isometry3<f64>, b: &nalgebra::Isometry3<f64>) -> 
 /// the accessibility "click" action where it is scrolled out of view.
 pub fn click(h: &mut Harness<'static, App>, label: &str) {
     h.get_by_label(label).scroll_to_me();
-    h.step();
+    // Let the scroll animation finish before aiming at the widget.
+    for _ in 0..30 {
+        h.step();
+    }
     let node = h.get_by_label(label);
     let visible = h.ctx.content_rect().contains_rect(node.rect());
     if visible {
@@ -85,4 +88,34 @@ pub fn click(h: &mut Harness<'static, App>, label: &str) {
     }
     h.step();
     h.step();
+}
+
+/// The core's one calibration entry point on capture directories, as the
+/// CLI's `solve` calls it (each directory's `assignment.json` or the
+/// automatic one): the refinement the GUI must show.
+pub fn core_calibrate(
+    dirs: &[PathBuf],
+    rough_file: &Path,
+    mode: dual_lidar_calib::refine::RefineMode,
+    excluded: Vec<usize>,
+) -> dual_lidar_calib::refine::Refinement {
+    use dual_lidar_calib::calibrate::{calibrate, CalibrationInput, CalibrationSettings};
+    let rough = dual_lidar_calib::io::read_rough_pose(rough_file).expect("rough pose");
+    let loaded: Vec<_> = dirs
+        .iter()
+        .map(|d| dual_lidar_calib::io::load_capture_dir(d).expect("capture"))
+        .collect();
+    let inputs: Vec<CalibrationInput> = loaded
+        .iter()
+        .map(|c| CalibrationInput::new(Some(&c.dir), &c.capture, c.assignment))
+        .collect();
+    let settings = CalibrationSettings {
+        mode,
+        excluded,
+        ..CalibrationSettings::default()
+    };
+    calibrate(&inputs, &rough, Some(rough_file), &settings)
+        .expect("calibrate")
+        .refinement
+        .expect("refined")
 }

@@ -1,0 +1,87 @@
+//! The beam footprint near the target's edges. A beam is a cone, not a
+//! ray: where its footprint straddles two faces (the A|B, A|C and B|C
+//! edges) it returns a mix of both ranges (phase-shift lidars) or flips
+//! between them (pulsed ones), and no plane model predicts it. Such beams
+//! are left out of the fit: under the current estimate, the centre ray and
+//! the cone's edge rays (in the scan plane and across it) must all hit the
+//! same face first.
+
+use nalgebra::{Isometry3, Vector3};
+
+use super::model::{isometry, Face, Observation, State, TargetShape};
+use super::problem::Problem;
+use crate::scan::SensorRole;
+
+/// The face a ray from `origin` along `u` leaves the corner through: inside
+/// the trihedral (a convex region) that is the nearest plane ahead.
+fn first_face(
+    origin: &Vector3<f64>,
+    u: &Vector3<f64>,
+    target: &Isometry3<f64>,
+    normals: &[Vector3<f64>; 3],
+    faces: &[Face],
+) -> Option<Face> {
+    let mut best: Option<(f64, Face)> = None;
+    for &face in faces {
+        let n = target.rotation * normals[face.index()];
+        let denom = n.dot(u);
+        if denom.abs() < 1e-12 {
+            continue;
+        }
+        let t = (n.dot(&target.translation.vector) - n.dot(origin)) / denom;
+        if t > 0.0 && best.is_none_or(|(bt, _)| t < bt) {
+            best = Some((t, face));
+        }
+    }
+    best.map(|(_, f)| f)
+}
+
+/// Whether the footprint of `obs` (full divergence `divergence_rad`)
+/// straddles its face's edge under `state`.
+pub fn straddles(obs: &Observation, state: &State, divergence_rad: f64) -> bool {
+    if divergence_rad <= 0.0 {
+        return false;
+    }
+    let Some(target) = state.positioning_from_target(obs.placement) else {
+        return false;
+    };
+    let sensor = match obs.sensor {
+        SensorRole::Positioning => Isometry3::identity(),
+        SensorRole::Acquisition => isometry(&state.extrinsic),
+    };
+    let normals = TargetShape::from_array(state.shape).normals();
+    let half = 0.5 * divergence_rad;
+    let (c, s) = (obs.bearing_rad.cos(), obs.bearing_rad.sin());
+    let along = Vector3::new(c, s, 0.0);
+    let across_plane = Vector3::new(-s, c, 0.0);
+    let origin = sensor.translation.vector;
+    let rays = [
+        along,
+        (along + half * across_plane).normalize(),
+        (along - half * across_plane).normalize(),
+        (along + half * Vector3::z()).normalize(),
+        (along - half * Vector3::z()).normalize(),
+    ];
+    rays.iter().any(|r| {
+        let u = sensor.rotation * r;
+        first_face(&origin, &u, &target, &normals, &Face::ALL) != Some(obs.face)
+    })
+}
+
+/// The problem without the observations whose footprint straddles an
+/// edge, and how many were left out. `divergence_rad` is per lidar
+/// `[positioning, acquisition]`.
+pub fn without_straddling(
+    problem: &Problem,
+    state: &State,
+    divergence_rad: [f64; 2],
+) -> (Problem, usize) {
+    let mut out = problem.clone();
+    let before = out.observations.len();
+    out.observations.retain(|o| {
+        let d = divergence_rad[super::model::sensor_index(o.sensor)];
+        !straddles(o, state, d)
+    });
+    let dropped = before - out.observations.len();
+    (out, dropped)
+}
