@@ -110,7 +110,7 @@ fn budget_predicts_the_error_of_an_unmodelled_range_offset() {
             std::array::from_fn(|i| line.effect_per_sigma[0][i] * 0.010 / line.prior_sigma);
         for i in [0, 1, 3, 4, 5] {
             let actual = e[i] - base[i];
-            let tol = 0.15 * predicted[i].abs() + if i < 3 { 3e-4 } else { 3e-4 };
+            let tol = 0.15 * predicted[i].abs() + 3e-4;
             assert!(
                 (actual - predicted[i]).abs() < tol,
                 "{sensor:?} offset, axis {i}: actual {actual:.5}, predicted {:.5}",
@@ -225,13 +225,9 @@ fn tilted_placements_estimate_both_offsets() {
     )
     .expect("6-DoF solve");
     let r = c.refinement.as_ref().unwrap();
-    for k in 0..2 {
+    for (k, want) in offsets.iter().enumerate() {
         let (v, s) = r.range_offsets_m[k].expect("estimated");
-        assert!(
-            (v - offsets[k]).abs() < 1e-3,
-            "offset {k}: {v} vs {}",
-            offsets[k]
-        );
+        assert!((v - want).abs() < 1e-3, "offset {k}: {v} vs {want}");
         assert!(s.is_finite());
     }
     let e = error(

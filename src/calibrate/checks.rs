@@ -26,16 +26,19 @@ pub enum Check {
     FarFromClosedForm,
     /// 6-DoF on placements that all stand level: z cannot be seen.
     LevelPlacements,
+    /// The target or the rig moved during a capture.
+    NotStatic,
 }
 
 impl Check {
-    pub const ALL: [Check; 6] = [
+    pub const ALL: [Check; 7] = [
         Check::NotConverged,
         Check::RankDeficient,
         Check::Unobservable,
         Check::ResidualScale,
         Check::FarFromClosedForm,
         Check::LevelPlacements,
+        Check::NotStatic,
     ];
 
     /// The name used by `--allow` and in the result file.
@@ -47,6 +50,7 @@ impl Check {
             Check::ResidualScale => "residual-scale",
             Check::FarFromClosedForm => "far-from-closed-form",
             Check::LevelPlacements => "level-placements",
+            Check::NotStatic => "not-static",
         }
     }
 
@@ -194,4 +198,41 @@ pub fn check_refinement(
             refused.join("; ")
         )))
     }
+}
+
+/// Refuses a capture during which the target's beams moved beyond their
+/// noise (unless `not-static` is loosened): the frames' ranges of each
+/// lidar's assigned beams, first third against last third.
+pub fn check_static_capture(
+    capture: &crate::scan::Capture,
+    analysis: &crate::pipeline::PlacementAnalysis,
+    settings: &CalibrationSettings,
+) -> Result<()> {
+    use crate::assign::Role;
+    use crate::scan::SensorRole;
+    if settings.allow.contains(&Check::NotStatic) {
+        return Ok(());
+    }
+    for sensor in [SensorRole::Positioning, SensorRole::Acquisition] {
+        let (scan, view) = match sensor {
+            SensorRole::Positioning => (&capture.positioning, &analysis.positioning),
+            SensorRole::Acquisition => (&capture.acquisition, &analysis.acquisition),
+        };
+        let beams: Vec<usize> = Role::ALL
+            .into_iter()
+            .filter(|r| r.sensor() == sensor)
+            .flat_map(|r| analysis.assignment.window(r).select(&view.points))
+            .map(|p| p.beam)
+            .collect();
+        let report = crate::scan::static_check::check_static(scan, &beams);
+        if !report.is_static {
+            return Err(Error::Rejected(format!(
+                "{} lidar: {} [check {}]",
+                sensor.name(),
+                report.summary(),
+                Check::NotStatic.name()
+            )));
+        }
+    }
+    Ok(())
 }

@@ -65,10 +65,14 @@ impl<'a> CalibrationInput<'a> {
     }
 
     fn name(&self, index: usize) -> String {
-        self.source
-            .map(|p| p.display().to_string())
-            .unwrap_or_else(|| format!("placement {}", index + 1))
+        placement_name(self.source, index)
     }
+}
+
+fn placement_name(source: Option<&Path>, index: usize) -> String {
+    source
+        .map(|p| p.display().to_string())
+        .unwrap_or_else(|| format!("placement {}", index + 1))
 }
 
 /// What `calibrate` gives.
@@ -185,16 +189,20 @@ pub fn calibrate(
     Ok(calibrated)
 }
 
+/// Analyses one capture (averaged, segmented, assigned) and checks that it
+/// stood still.
 fn analysed(
     input: &CalibrationInput<'_>,
     capture: &Capture,
     rough: &Isometry3<f64>,
     pipeline: &crate::pipeline::PipelineSettings,
+    settings: &CalibrationSettings,
 ) -> Result<PlacementAnalysis> {
     let mut analysis = analyse_capture(capture, input.assignment.as_ref(), rough, pipeline)?;
     if input.assignment.is_some() {
         analysis.assignment_source = input.assignment_source;
     }
+    checks::check_static_capture(capture, &analysis, settings)?;
     Ok(analysis)
 }
 
@@ -213,7 +221,7 @@ fn calibrate_level(
         let name = input.name(k);
         let mut pipeline = settings.pipeline;
         pipeline.solve.forced_root = input.forced_root;
-        let solved = analysed(input, capture, rough, &pipeline).and_then(|analysis| {
+        let solved = analysed(input, capture, rough, &pipeline, settings).and_then(|analysis| {
             let solution = solve_placement(&analysis.face_points, rough, &pipeline.solve)?;
             Ok(PlacementOutcome {
                 source: input.source.map(Path::to_path_buf),
@@ -273,6 +281,13 @@ fn calibrate_level(
             settings,
         )?;
         r.notes.extend(notes::budget_notes(&r, settings.mode));
+        let names: Vec<String> = calibration
+            .placements
+            .iter()
+            .enumerate()
+            .map(|(k, p)| placement_name(p.source.as_deref(), k))
+            .collect();
+        r.notes.extend(notes::beam_notes(&names, &analyses));
         let used: Vec<usize> = (0..calibration.placements.len()).collect();
         result = with_refinement(result, &calibration, &r, &used, &settings.excluded);
         result = with_budget(result, &r, settings, &analyses, &loosened);
@@ -308,7 +323,7 @@ fn calibrate_full(
     let mut skipped = Vec::new();
     for (k, (input, capture)) in inputs.iter().zip(captures).enumerate() {
         let name = input.name(k);
-        match analysed(input, capture, rough, &pipeline) {
+        match analysed(input, capture, rough, &pipeline, settings) {
             Ok(a) => loaded.push((PathBuf::from(&name), a)),
             Err(e) if settings.skip_failed => skipped.push(format!("{name}: {e}")),
             Err(e) => return Err(prefixed(e, &name)),
@@ -339,6 +354,11 @@ fn calibrate_full(
         .collect();
     let loosened = check_refinement(&r, None, &tilts, settings)?;
     r.notes.extend(notes::budget_notes(&r, settings.mode));
+    let names: Vec<String> = loaded
+        .iter()
+        .map(|(d, _)| d.display().to_string())
+        .collect();
+    r.notes.extend(notes::beam_notes(&names, &analyses));
     let pairs: Vec<(&Path, &PlacementAnalysis)> =
         loaded.iter().map(|(d, a)| (d.as_path(), a)).collect();
     let mut result = result_file_full(

@@ -148,3 +148,20 @@ pub fn budget_notes(r: &Refinement, mode: crate::refine::RefineMode) -> Vec<Stri
         })
         .collect()
 }
+
+/// Per capture and lidar, the beams the averaging dropped (bimodal, mixed
+/// pixels, edge footprints), when any were.
+pub fn beam_notes(names: &[String], analyses: &[&PlacementAnalysis]) -> Vec<String> {
+    let mut out = Vec::new();
+    for (name, a) in names.iter().zip(analyses) {
+        for (lidar, view) in [
+            ("positioning", &a.positioning),
+            ("acquisition", &a.acquisition),
+        ] {
+            if let Some(summary) = view.averaged.counts.summary() {
+                out.push(format!("{name}, {lidar} lidar: {summary}"));
+            }
+        }
+    }
+    out
+}

@@ -53,10 +53,10 @@ pub struct CalibrationSettings {
     pub beam_divergence_rad: [f64; 2],
 }
 
-/// Full beam divergence of the SICK LMS111 (rad): about 0.75°.
-pub const LMS111_DIVERGENCE_RAD: f64 = 0.0131;
-/// Full beam divergence of the Hokuyo URG-04LX (rad): about 0.5°.
-pub const URG04LX_DIVERGENCE_RAD: f64 = 0.0087;
+/// Full beam divergence of the SICK LMS111 (rad): spot = distance × 15 mrad (+ 8 mm exit), LMS1xx manual.
+pub const LMS111_DIVERGENCE_RAD: f64 = 0.015;
+/// Full beam divergence of the Hokuyo URG-04LX (rad): under 20 mm at 2 m, at most 40 mm at 4 m (Hokuyo spec).
+pub const URG04LX_DIVERGENCE_RAD: f64 = 0.010;
 
 impl Default for CalibrationSettings {
     fn default() -> Self {

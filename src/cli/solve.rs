@@ -455,6 +455,20 @@ fn print_budget(result: &ResultFile) {
             b.total.to_array(),
         );
     }
+    if let Some(n) = &result.measured_noise_m {
+        let mm = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{:.1} mm", v * 1e3));
+        for (name, l) in [
+            ("positioning", &n.positioning),
+            ("acquisition", &n.acquisition),
+        ] {
+            println!(
+                "measured noise {name:<12} {} at 1 m, {} at 3 m (target beams {:.1} mm)",
+                mm(l.at_1m),
+                mm(l.at_3m),
+                l.target_beams * 1e3
+            );
+        }
+    }
     if let Some(frame) = &result.parent_frame {
         println!("parent frame: {frame}");
     }

@@ -78,11 +78,21 @@ pub struct BudgetRecord {
     pub total_covariance: [[f64; 6]; 6],
 }
 
-/// The measured range noise of one lidar (per frame, m).
+/// The measured per-frame range noise of one lidar (m).
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq)]
+pub struct LidarNoiseRecord {
+    /// The noise model `σ(r) = a + b·r` fitted on every used beam's spread, at 1 m and 3 m.
+    pub at_1m: Option<f64>,
+    pub at_3m: Option<f64>,
+    /// The median spread of the target's beams (what the weights fall back to).
+    pub target_beams: f64,
+}
+
+/// The measured range noise of both lidars (first placement).
 #[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq)]
 pub struct NoiseRecord {
-    pub positioning_m: f64,
-    pub acquisition_m: f64,
+    pub positioning: LidarNoiseRecord,
+    pub acquisition: LidarNoiseRecord,
 }
 
 /// Adds the uncertainty records of a refinement to its result file.
@@ -152,9 +162,20 @@ pub fn with_budget(
     if let Some(first) = analyses.first() {
         use crate::refine::sensor_sigma_m;
         use crate::scan::SensorRole;
+        let lidar = |sensor: SensorRole| {
+            let view = match sensor {
+                SensorRole::Positioning => &first.positioning,
+                SensorRole::Acquisition => &first.acquisition,
+            };
+            LidarNoiseRecord {
+                at_1m: view.averaged.noise.map(|n| n.sigma_at(1.0)),
+                at_3m: view.averaged.noise.map(|n| n.sigma_at(3.0)),
+                target_beams: sensor_sigma_m(first, sensor),
+            }
+        };
         result.measured_noise_m = Some(NoiseRecord {
-            positioning_m: sensor_sigma_m(first, SensorRole::Positioning),
-            acquisition_m: sensor_sigma_m(first, SensorRole::Acquisition),
+            positioning: lidar(SensorRole::Positioning),
+            acquisition: lidar(SensorRole::Acquisition),
         });
     }
     result

@@ -1,9 +1,10 @@
 //! Observations from prepared captures: each assigned averaged beam with
-//! the standard deviation of its mean.
+//! the standard deviation of its mean, from the beam's own frames.
 
 use super::model::{Face, Observation};
 use crate::assign::Role;
 use crate::pipeline::PlacementAnalysis;
+use crate::scan::noise::NOISE_FLOOR_M;
 use crate::scan::{ScanPoint, SensorRole};
 
 /// Per-frame range noise assumed when a capture has a single frame (m).
@@ -48,18 +49,82 @@ pub fn observations(analysis: &PlacementAnalysis, placement: usize) -> Vec<Obser
             SensorRole::Positioning => &analysis.positioning.points,
             SensorRole::Acquisition => &analysis.acquisition.points,
         };
+        let averaged = match sensor {
+            SensorRole::Positioning => &analysis.positioning.averaged,
+            SensorRole::Acquisition => &analysis.acquisition.averaged,
+        };
         for role in Role::ALL.into_iter().filter(|r| r.sensor() == sensor) {
-            for p in analysis.assignment.window(role).select(points) {
+            let selected = analysis.assignment.window(role).select(points);
+            let local = local_sigmas_m(averaged, &selected);
+            for (p, local) in selected.iter().zip(local) {
+                if near_an_edge(averaged, p.beam) {
+                    continue;
+                }
+                let n = f64::from(p.samples.max(1));
                 out.push(Observation {
                     placement,
                     sensor,
                     face: face_of(role),
                     bearing_rad: p.bearing_rad,
                     range_m: p.range_m,
-                    sigma_m: sigma / f64::from(p.samples.max(1)).sqrt(),
+                    sigma_m: local.unwrap_or(sigma) / n.sqrt(),
                 });
             }
         }
     }
     out
+}
+
+/// Whether a beam's footprint may reach past an outer edge of what it
+/// sees: it kept only the majority of two surfaces, or a beam within half a
+/// footprint of it flipped between surfaces or was a mixed pixel (both
+/// happen only where a footprint straddles an edge). Its range is then
+/// that of the part of its footprint still on the face, off the beam's
+/// centre line, and no plane model predicts it. (The far side of a range
+/// jump is already dropped by the averaging.)
+fn near_an_edge(averaged: &crate::scan::AveragedScan, beam: usize) -> bool {
+    use crate::scan::BeamStatus;
+    let mixed = |b: usize| {
+        matches!(
+            averaged.status.get(b),
+            Some(BeamStatus::BimodalMajority | BeamStatus::BimodalDropped | BeamStatus::MixedPixel)
+        )
+    };
+    if matches!(averaged.status.get(beam), Some(BeamStatus::BimodalMajority)) {
+        return true;
+    }
+    let k = averaged.footprint_beams().div_ceil(2);
+    let lo = beam.saturating_sub(k);
+    let hi = (beam + k).min(averaged.status.len().saturating_sub(1));
+    (lo..=hi).any(|b| b != beam && mixed(b))
+}
+
+/// Beams on each side pooled into a beam's noise estimate.
+const NOISE_NEIGHBOURS: usize = 5;
+
+/// The per-frame range sigma (m) of each of a face's beams, measured from
+/// the spread of its own frames and of its neighbours' on the same face
+/// (±`NOISE_NEIGHBOURS` beams: the noise changes smoothly with range and
+/// incidence along a face, and pooling keeps the weights from being noisy
+/// themselves), at least `NOISE_FLOOR_M`; `None` where no beam near it has
+/// two frames.
+fn local_sigmas_m(averaged: &crate::scan::AveragedScan, face: &[&ScanPoint]) -> Vec<Option<f64>> {
+    let variances: Vec<Option<(f64, f64)>> = face
+        .iter()
+        .map(|p| {
+            let v = *averaged.variances_m2.get(p.beam)?;
+            (v.is_finite() && p.samples >= 2).then(|| (v, f64::from(p.samples - 1)))
+        })
+        .collect();
+    (0..face.len())
+        .map(|j| {
+            let lo = j.saturating_sub(NOISE_NEIGHBOURS);
+            let hi = (j + NOISE_NEIGHBOURS).min(face.len().saturating_sub(1));
+            let (sum, dof) = variances[lo..=hi]
+                .iter()
+                .flatten()
+                .fold((0.0, 0.0), |(s, d), (v, k)| (s + v * k, d + k));
+            (dof > 0.0).then(|| (sum / dof).sqrt().max(NOISE_FLOOR_M))
+        })
+        .collect()
 }
