@@ -287,3 +287,27 @@ fn one_level_placement_in_six_dof_is_refused() {
     .expect_err("one placement cannot determine six axes");
     assert!(err.to_string().contains("check"), "{err}");
 }
+
+#[test]
+fn an_out_of_square_target_is_noticed_and_a_square_one_is_not() {
+    let notes = |error_rad: f64| {
+        let mut config = SimConfig {
+            frames: 20,
+            ..SimConfig::paper()
+        };
+        config.realism.face_angle_error_rad = [error_rad, 0.0, 0.0];
+        let sim = simulate(&config).expect("simulation");
+        let mut settings = level_settings(&sim);
+        settings.checks_and_advice = true;
+        let captures = with_offsets(&sim, [0.0, 0.0]);
+        let c = run(&captures, None, &sim.rough, &settings).expect("solve");
+        c.refinement.unwrap().notes
+    };
+    let bent = notes(1.0f64.to_radians());
+    assert!(
+        bent.iter().any(|n| n.contains("A|B seem to meet")),
+        "{bent:?}"
+    );
+    let square = notes(0.0);
+    assert!(!square.iter().any(|n| n.contains("seem to meet")), "{square:?}");
+}

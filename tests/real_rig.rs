@@ -10,8 +10,7 @@ use dual_lidar_calib::calibrate::{calibrate, CalibrationInput, CalibrationSettin
 use dual_lidar_calib::geometry::Pose;
 use dual_lidar_calib::refine::RefineMode;
 use dual_lidar_calib::sim::{
-    cramer_rao_bound_with, simulate, truth_assignment, BoundOptions, Realism, RealismLimits,
-    SimConfig,
+    cramer_rao_bound_with, simulate, BoundOptions, Realism, RealismLimits, SimConfig,
 };
 
 const RIGS: u64 = 16;
@@ -43,15 +42,10 @@ fn run(seed: u64) -> Run {
     config.realism = Realism::for_seed(seed, &limits);
     let sim = simulate(&config).expect("simulation");
     let captures: Vec<_> = sim.captures.iter().map(|c| c.capture.clone()).collect();
-    let assignments: Vec<_> = sim
-        .captures
-        .iter()
-        .map(|c| truth_assignment(c).expect("truth labels"))
-        .collect();
+    // No assignment files: the automatic assignment for tilted targets.
     let inputs: Vec<CalibrationInput> = captures
         .iter()
-        .zip(&assignments)
-        .map(|(c, a)| CalibrationInput::new(None, c, Some(*a)))
+        .map(|c| CalibrationInput::new(None, c, None))
         .collect();
     let settings = CalibrationSettings {
         mode: RefineMode::Full6Dof,

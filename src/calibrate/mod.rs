@@ -261,13 +261,8 @@ fn calibrate_level(
         timings.lap("refinement and budget", &mut clock);
         if settings.checks_and_advice {
             if !settings.estimate_target_angles && analyses.len() >= 3 {
-                r.notes.extend(notes::squareness(
-                    &analyses,
-                    &solutions,
-                    &calibration.combined.positioning_from_acquisition,
-                    rough,
-                    &refine_settings,
-                ));
+                let square = notes::squareness(&r, &refine_settings);
+                r.notes.extend(square);
                 timings.lap("squareness check", &mut clock);
             }
             r.notes

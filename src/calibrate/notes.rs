@@ -5,27 +5,14 @@ use nalgebra::Isometry3;
 
 use crate::advise::{next_placement, AdviceSetup};
 use crate::pipeline::PlacementAnalysis;
-use crate::refine::{refine, sensor_sigma_m, RefineSettings, Refinement};
+use crate::refine::{sensor_sigma_m, RefineSettings, Refinement};
 use crate::scan::SensorRole;
-use crate::solve::PlacementSolution;
 
-/// With 3+ placements, a second solve with the face angles free: warns when
-/// the target looks out of square by more than the tolerance and 3 sigma.
-pub fn squareness(
-    analyses: &[&PlacementAnalysis],
-    solutions: &[&PlacementSolution],
-    seed: &Isometry3<f64>,
-    rough: &Isometry3<f64>,
-    settings: &RefineSettings,
-) -> Vec<String> {
-    let free = RefineSettings {
-        estimate_shape: Some(true),
-        ..*settings
-    };
-    let Ok(r) = refine(analyses, solutions, seed, rough, &free) else {
-        return Vec::new();
-    };
-    let Some(shape) = r.shape else {
+/// With 3+ placements, the face angles the data would pick (one
+/// Gauss–Newton step from the square-target solution, `shape_check`): warns
+/// when the target looks out of square by more than the tolerance and 3 sigma.
+pub fn squareness(refined: &Refinement, settings: &RefineSettings) -> Vec<String> {
+    let Some(shape) = refined.shape_check else {
         return Vec::new();
     };
     ["A|B", "A|C", "B|C"]

@@ -167,12 +167,11 @@ impl CalibrationSettings {
         }
     }
 
-    /// The pipeline settings for tilted placements: the positioning corner
-    /// is not square and face C not horizontal.
+    /// The pipeline settings for tilted placements: the automatic
+    /// assignment without the level assumption (`AssignParams::tilted`).
     pub fn tilted_pipeline(&self) -> PipelineSettings {
         let mut relaxed = self.pipeline;
-        relaxed.assign.corner_angle_tolerance_rad = 40f64.to_radians();
-        relaxed.assign.horizontal_tolerance_rad = 45f64.to_radians();
+        relaxed.assign = crate::assign::AssignParams::tilted();
         relaxed
     }
 }

@@ -119,7 +119,7 @@ impl CalibApp {
         self.state.refine_generation += 1;
         self.state.refining = true;
         let generation = self.state.refine_generation;
-        let ran_with = settings.clone();
+        let ran_with = Box::new(settings.clone());
         self.worker.run(move |_| Reply::Refined {
             generation,
             mode,
@@ -144,7 +144,7 @@ impl CalibApp {
         mode: RefineMode,
         inputs: Vec<(CaptureId, u64)>,
         excluded: Vec<usize>,
-        settings: CalibrationSettings,
+        settings: Box<CalibrationSettings>,
         result: Result<Arc<JointResult>, String>,
     ) {
         if generation != self.state.refine_generation {
@@ -164,7 +164,7 @@ impl CalibApp {
             mode,
             inputs,
             excluded,
-            settings,
+            settings: *settings,
             result,
         });
         // Inputs may have changed while it ran.

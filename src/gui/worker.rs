@@ -105,7 +105,7 @@ pub enum Reply {
         mode: crate::refine::RefineMode,
         inputs: Vec<(CaptureId, u64)>,
         excluded: Vec<usize>,
-        settings: crate::calibrate::CalibrationSettings,
+        settings: Box<crate::calibrate::CalibrationSettings>,
         result: Result<Arc<super::state::JointResult>, String>,
     },
     Rough {

@@ -249,3 +249,34 @@ pub fn budget(
         total_covariance,
     }
 }
+
+/// The target's face angles as one Gauss–Newton step from the solution with
+/// a square target: the squareness check, without a second solve. `None`
+/// when the shape is already free or the extended problem is singular.
+pub fn linear_shape_estimate(
+    problem: &Problem,
+    state: &State,
+    inlier_limit: f64,
+    residual_scale: f64,
+) -> Option<super::ShapeEstimate> {
+    if problem.free.contains(&Slot::Shape(0)) {
+        return None;
+    }
+    let mut extended = problem.clone();
+    extended.free.extend((0..3).map(Slot::Shape));
+    let normal = extended.normal_equations(state, false, inlier_limit);
+    let inverse = normal.h.clone().try_inverse()?;
+    if !inverse.iter().all(|v| v.is_finite()) {
+        return None;
+    }
+    let step = -(&inverse * &normal.g);
+    let n = problem.free.len();
+    let shape = [step[n], step[n + 1], step[n + 2]];
+    let sigma_rad =
+        std::array::from_fn(|i| (inverse[(n + i, n + i)].max(0.0)).sqrt() * residual_scale);
+    let dihedral_rad = super::TargetShape::from_array(shape).dihedral_angles_rad();
+    Some(super::ShapeEstimate {
+        dihedral_rad,
+        sigma_rad,
+    })
+}

@@ -13,7 +13,10 @@ mod observations;
 mod problem;
 mod seed;
 
-pub use budget::{budget, Budget, BudgetLine, BudgetSource, Priors, DATASHEET_OFFSET_SIGMA_M};
+pub use budget::{
+    budget, linear_shape_estimate, Budget, BudgetLine, BudgetSource, Priors,
+    DATASHEET_OFFSET_SIGMA_M,
+};
 pub use covariance::{
     correlation, direction_words, observability, strongest_correlation, Observability, AXES,
 };
@@ -142,6 +145,11 @@ pub struct Refinement {
     pub report: SolveReport,
     /// Observability and target warnings in words.
     pub notes: Vec<String>,
+    /// Every parameter at the solution (a warm start for a related solve).
+    pub state: State,
+    /// With the shape held: the face angles the data would pick (one
+    /// Gauss–Newton step), for the squareness check.
+    pub shape_check: Option<ShapeEstimate>,
 }
 
 /// Residuals beyond this many sigma are left out of the covariance.
@@ -259,6 +267,13 @@ pub fn refine_problem(
         residual_scale,
         report,
         notes: Vec::new(),
+        state: state.clone(),
+        shape_check: budget::linear_shape_estimate(
+            problem,
+            &state,
+            INLIER_LIMIT * settings.loss_scale,
+            residual_scale,
+        ),
     };
     refinement.notes = notes(&refinement, settings);
     if moved > 0 {
@@ -463,15 +478,29 @@ pub fn refine(
     if analyses.is_empty() {
         return Err(Error::InvalidInput("no placement to refine".into()));
     }
+    let state = match settings.mode {
+        RefineMode::Level => seed_level(closed_form, seed_extrinsic, settings.z)?,
+        RefineMode::Full6Dof => seed_full(analyses, rough)?,
+    };
+    refine_from(analyses, state, settings)
+}
+
+/// Refines from a given starting state (e.g. another solve's solution).
+pub fn refine_from(
+    analyses: &[&PlacementAnalysis],
+    state: State,
+    settings: &RefineSettings,
+) -> Result<Refinement> {
+    if analyses.is_empty() || state.targets.len() != analyses.len() {
+        return Err(Error::InvalidInput(
+            "the starting state does not match the placements".into(),
+        ));
+    }
     let mut all = Vec::new();
     for (j, a) in analyses.iter().enumerate() {
         all.extend(observations(a, j));
     }
     let shape = settings.estimate_shape.unwrap_or(analyses.len() >= 3);
-    let state = match settings.mode {
-        RefineMode::Level => seed_level(closed_form, seed_extrinsic, settings.z)?,
-        RefineMode::Full6Dof => seed_full(analyses, rough)?,
-    };
     let mut free = free_slots(settings.mode, analyses.len(), shape);
     if settings.estimate_range_offsets {
         free.extend([Slot::RangeOffset(0), Slot::RangeOffset(1)]);
