@@ -309,5 +309,8 @@ fn an_out_of_square_target_is_noticed_and_a_square_one_is_not() {
         "{bent:?}"
     );
     let square = notes(0.0);
-    assert!(!square.iter().any(|n| n.contains("seem to meet")), "{square:?}");
+    assert!(
+        !square.iter().any(|n| n.contains("seem to meet")),
+        "{square:?}"
+    );
 }
