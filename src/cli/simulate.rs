@@ -38,7 +38,8 @@ pub struct SimulateArgs {
     pub no_clutter: bool,
     /// Tilted target placements (no face horizontal or vertical), for the
     /// full 6-DoF solve; also writes each capture's assignment.json from the
-    /// truth labels (the automatic assignment assumes a level target).
+    /// truth labels unless --no-assignments (the automatic assignment
+    /// handles tilted targets too).
     #[arg(long)]
     pub tilted: bool,
     /// Write each capture's assignment.json from the truth labels (implied by --tilted).

@@ -111,8 +111,8 @@ pub struct SimConfig {
     pub target_placements: Option<Vec<TargetPlacement>>,
     /// Random placements tilted about two axes (no face horizontal or
     /// vertical) and propped clear of the floor, for the full 6-DoF solve.
-    /// The automatic assignment assumes a level target: write the truth
-    /// assignment with the captures (`WriteOptions::assignments`).
+    /// The automatic assignment handles them (`AssignParams::tilted`); the
+    /// truth assignment can be written too (`WriteOptions::assignments`).
     pub tilted: bool,
     /// The effects of a real rig the solver does not model; all off by
     /// default. They do not change the draws of the rig, rough pose and

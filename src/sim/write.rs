@@ -158,8 +158,8 @@ pub fn truth_to_json(sim: &Simulation) -> String {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct WriteOptions {
     /// Also write each capture's `assignment.json` from the truth labels
-    /// (`truth_assignment`): the automatic assignment assumes a level
-    /// target, so tilted captures need it.
+    /// (`truth_assignment`), e.g. to compare the automatic assignment
+    /// (which handles tilted targets with `AssignParams::tilted`) with the truth.
     pub assignments: bool,
 }
 
