@@ -102,3 +102,46 @@ fn six_dof_mode_matches_the_core_and_exports_the_full_result() {
     settle(&mut h);
     assert!(app(&h).state().current_joint().is_none());
 }
+
+/// Tilted captures without assignment files: in 6-DoF mode the GUI assigns
+/// them automatically without the level assumption, like the CLI, and the
+/// joint solve equals the core's.
+#[test]
+fn six_dof_mode_assigns_tilted_captures_without_files() {
+    let dir = tempfile::tempdir().unwrap();
+    let sim = simulate(&SimConfig {
+        tilted: true,
+        placements: 4,
+        frames: 20,
+        seed: 5,
+        ..SimConfig::paper()
+    })
+    .unwrap();
+    write_simulation_with(dir.path(), &sim, &WriteOptions { assignments: false }).unwrap();
+    let dirs: Vec<PathBuf> = sim
+        .captures
+        .iter()
+        .map(|c| dir.path().join(&c.name))
+        .collect();
+    assert!(dirs.iter().all(|d| !d.join("assignment.json").exists()));
+    let rough_file = dir.path().join("rough.json");
+    let mut h = harness(AppOptions {
+        rough: Some(rough_file.clone()),
+        ..options(dirs.clone())
+    });
+    settle(&mut h);
+    click(&mut h, "6-DoF (tilted target)");
+    settle(&mut h);
+    let joint = app(&h)
+        .state()
+        .current_joint()
+        .expect("a 6-DoF refinement on automatically assigned tilted captures")
+        .clone();
+    assert_eq!(joint.refinement.placements.len(), 4);
+    let want = direct(&dirs, &rough_file);
+    let d = pose_diff(
+        &joint.refinement.positioning_from_acquisition,
+        &want.positioning_from_acquisition,
+    );
+    assert!(d < 1e-9, "GUI and core 6-DoF refinement differ by {d:e}");
+}

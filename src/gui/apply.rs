@@ -142,7 +142,15 @@ impl CalibApp {
                 }
             }
             Command::SetRefineMode(mode) => {
+                let changed = self.state.settings.mode != mode;
                 self.state.settings.mode = mode;
+                if changed {
+                    // The automatic assignment differs for tilted targets.
+                    let ids: Vec<CaptureId> = self.state.captures.iter().map(|c| c.id).collect();
+                    for id in ids {
+                        self.start_analysis(id);
+                    }
+                }
                 self.refresh_joint();
             }
             Command::SetEstimateRangeOffsets(on) => {
@@ -274,7 +282,7 @@ impl CalibApp {
     pub(super) fn start_analysis(&mut self, id: CaptureId) {
         let params = self.state.settings.segment;
         let rough = self.state.rough;
-        let assign = self.state.assign;
+        let assign = self.state.assign_params();
         let Some(c) = self.state.capture_mut(id) else {
             return;
         };

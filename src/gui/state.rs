@@ -361,13 +361,22 @@ impl AppState {
         }
     }
 
+    /// The automatic assignment's settings: without the level assumption
+    /// in 6-DoF mode (tilted targets).
+    pub fn assign_params(&self) -> AssignParams {
+        match self.settings.mode {
+            RefineMode::Level => self.assign,
+            RefineMode::Full6Dof => AssignParams::tilted(),
+        }
+    }
+
     /// The pipeline settings for one capture (its forced root).
     pub fn pipeline_settings(&self, forced_root: Option<usize>) -> PipelineSettings {
         let mut solve = self.solve_settings();
         solve.forced_root = forced_root;
         PipelineSettings {
             segment: self.settings.segment,
-            assign: self.assign,
+            assign: self.assign_params(),
             solve,
         }
     }
