@@ -314,3 +314,38 @@ fn an_out_of_square_target_is_noticed_and_a_square_one_is_not() {
         "{square:?}"
     );
 }
+
+#[test]
+fn estimated_offsets_carry_the_face_angle_prior_in_their_total_sigma() {
+    let mut config = SimConfig {
+        seed: 3,
+        frames: 1,
+        noise: false,
+        placements: 5,
+        tilted: true,
+        ..SimConfig::paper()
+    };
+    config.realism.face_angle_error_rad = [0.1f64.to_radians(); 3];
+    let sim = simulate(&config).expect("tilted simulation");
+    let settings = CalibrationSettings {
+        mode: RefineMode::Full6Dof,
+        estimate_range_offsets: true,
+        checks_and_advice: false,
+        ..CalibrationSettings::default()
+    };
+    let offsets = [0.012, -0.015];
+    let c = run(&with_offsets(&sim, offsets), None, &sim.rough, &settings).expect("6-DoF solve");
+    let o = c.result.range_offset_m.expect("offsets");
+    for (k, (record, want)) in [o.positioning, o.acquisition]
+        .iter()
+        .zip(offsets)
+        .enumerate()
+    {
+        let error = (record.value - want).abs();
+        assert!(record.sigma_total > record.sigma, "offset {k}: {record:?}");
+        assert!(
+            error < 3.0 * record.sigma_total,
+            "offset {k}: error {error} vs {record:?}"
+        );
+    }
+}

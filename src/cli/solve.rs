@@ -401,10 +401,11 @@ fn print_budget(result: &ResultFile) {
             ("acquisition", &o.acquisition),
         ] {
             println!(
-                "range offset {name:<12} {:+.2} ± {:.2} mm ({})",
+                "range offset {name:<12} {:+.2} ± {:.2} mm ({}; total 1-σ {:.2} mm)",
                 r.value * 1e3,
                 r.sigma * 1e3,
-                r.source
+                r.source,
+                r.sigma_total * 1e3
             );
         }
     }

@@ -116,12 +116,12 @@ fn pose_sigma_ui(ui: &mut egui::Ui, state: &AppState, j: &JointResult) {
     }
     if let Some(o) = &j.result.range_offset_m {
         ui.label(format!(
-            "range offsets: positioning {:+.1} ± {:.1} mm ({}), acquisition {:+.1} ± {:.1} mm ({})",
+            "range offsets (total 1σ): positioning {:+.1} ± {:.1} mm ({}), acquisition {:+.1} ± {:.1} mm ({})",
             o.positioning.value * 1e3,
-            o.positioning.sigma * 1e3,
+            o.positioning.sigma_total.max(o.positioning.sigma) * 1e3,
             o.positioning.source,
             o.acquisition.value * 1e3,
-            o.acquisition.sigma * 1e3,
+            o.acquisition.sigma_total.max(o.acquisition.sigma) * 1e3,
             o.acquisition.source
         ));
     }

@@ -41,8 +41,12 @@ impl AxesRecord {
 pub struct OffsetRecord {
     /// Estimated value, the given correction, or 0 for a prior.
     pub value: f64,
-    /// Its 1-sigma: estimated, or the prior's.
+    /// Its 1-sigma: estimated (statistical), or the prior's.
     pub sigma: f64,
+    /// Estimated: statistical plus the held sources of the budget (e.g. the
+    /// target's face angles); otherwise the prior's.
+    #[serde(default)]
+    pub sigma_total: f64,
     /// "estimated", "given" or "prior".
     pub source: String,
 }
@@ -106,17 +110,22 @@ pub fn with_budget(
     let priors = settings.priors();
     let offset = |k: usize| {
         let source = settings.offset_source(k);
-        let (value, sigma) = match (source, r.range_offsets_m[k]) {
-            ("estimated", Some((v, s))) => (v, s),
-            ("given", _) => (
-                settings.range_offsets_given_m[k].unwrap_or(0.0),
+        let (value, sigma, sigma_total) = match (source, r.range_offsets_m[k]) {
+            ("estimated", Some((v, s))) => (v, s, r.budget.offset_total_sigma_m[k].unwrap_or(s)),
+            ("given", _) => {
+                let s = priors.range_offset_sigma_m[k];
+                (settings.range_offsets_given_m[k].unwrap_or(0.0), s, s)
+            }
+            _ => (
+                0.0,
+                priors.range_offset_sigma_m[k],
                 priors.range_offset_sigma_m[k],
             ),
-            _ => (0.0, priors.range_offset_sigma_m[k]),
         };
         OffsetRecord {
             value,
             sigma,
+            sigma_total,
             source: source.to_string(),
         }
     };

@@ -96,6 +96,9 @@ pub struct BudgetLine {
     /// each of the source's parameters is +1 prior sigma from what the solve
     /// assumed, `[x, y, z, roll, pitch, yaw]`.
     pub effect_per_sigma: Vec<[f64; 6]>,
+    /// The same for the estimated range offsets `[positioning, acquisition]`
+    /// (zero where an offset is not estimated).
+    pub offset_effect_per_sigma: Vec<[f64; 2]>,
 }
 
 impl BudgetLine {
@@ -111,6 +114,9 @@ pub struct Budget {
     pub lines: Vec<BudgetLine>,
     /// Sum of the lines' covariances.
     pub total_covariance: Matrix6<f64>,
+    /// Total 1-sigma of each estimated range offset (statistical plus the
+    /// held sources), `None` where not estimated.
+    pub offset_total_sigma_m: [Option<f64>; 2],
 }
 
 impl Budget {
@@ -185,6 +191,7 @@ pub fn budget(
     problem: &Problem,
     state: &State,
     statistical: &Matrix6<f64>,
+    offset_statistical_m: [Option<f64>; 2],
     priors: &Priors,
     level_mode: bool,
     inlier_limit: f64,
@@ -194,6 +201,7 @@ pub fn budget(
         prior_sigma: 0.0,
         covariance: *statistical,
         effect_per_sigma: Vec::new(),
+        offset_effect_per_sigma: Vec::new(),
     }];
     let sources = held_sources(problem, priors, level_mode);
     let n_free = problem.free.len();
@@ -215,13 +223,18 @@ pub fn budget(
         // Shift of the free parameters per unit of the held ones.
         let s = inverse * h_fb;
         let mut effects = Vec::with_capacity(slots.len());
+        let mut offset_effects = Vec::with_capacity(slots.len());
         for (c, slot) in slots.iter().enumerate() {
             let mut e = [0.0; 6];
+            let mut o = [0.0; 2];
             for (k, free) in problem.free.iter().enumerate() {
-                if let Slot::Extrinsic(i) = free {
-                    e[*i] = s[(k, c)] * sigma;
+                match free {
+                    Slot::Extrinsic(i) => e[*i] = s[(k, c)] * sigma,
+                    Slot::RangeOffset(i) => o[*i] = s[(k, c)] * sigma,
+                    _ => {}
                 }
             }
+            offset_effects.push(o);
             // A held extrinsic axis is off by minus its own error.
             if let Slot::Extrinsic(i) = slot {
                 e[*i] = -sigma;
@@ -241,12 +254,23 @@ pub fn budget(
             prior_sigma: sigma,
             covariance,
             effect_per_sigma: effects,
+            offset_effect_per_sigma: offset_effects,
         });
     }
     let total_covariance = lines.iter().map(|l| l.covariance).sum();
+    let offset_total_sigma_m = std::array::from_fn(|i| {
+        let stat = offset_statistical_m[i]?;
+        let systematic: f64 = lines
+            .iter()
+            .flat_map(|l| l.offset_effect_per_sigma.iter())
+            .map(|o| o[i] * o[i])
+            .sum();
+        Some((stat * stat + systematic).sqrt())
+    });
     Budget {
         lines,
         total_covariance,
+        offset_total_sigma_m,
     }
 }
 

@@ -246,6 +246,7 @@ pub fn refine_problem(
         problem,
         &state,
         &covariance,
+        range_offsets_m.map(|o| o.map(|(_, s)| s)),
         &settings.priors,
         settings.mode == RefineMode::Level,
         INLIER_LIMIT * settings.loss_scale,
