@@ -349,3 +349,37 @@ fn estimated_offsets_carry_the_face_angle_prior_in_their_total_sigma() {
         );
     }
 }
+
+#[test]
+fn a_tilted_positioning_lidar_is_covered_by_the_level_line_of_the_budget() {
+    // P 0.3° off level about its x axis: level mode cannot see it (the
+    // result is "P as if level"), but the budget's level line predicts the
+    // error it causes and the total sigma covers it.
+    let tilt = 0.3f64.to_radians();
+    let mut config = SimConfig {
+        frames: 1,
+        noise: false,
+        ..SimConfig::paper()
+    };
+    config.realism.positioning_tilt_rad = [tilt, 0.0];
+    let sim = simulate(&config).expect("simulation");
+    let truth = sim.positioning_from_acquisition;
+    let settings = level_settings(&sim);
+    let c = run(&with_offsets(&sim, [0.0, 0.0]), None, &sim.rough, &settings).expect("solve");
+    let r = c.refinement.as_ref().unwrap();
+    let e = error(&r.positioning_from_acquisition, &truth);
+    let line = r.budget.line(BudgetSource::Level).expect("level line");
+    // effect_per_sigma[0]: roll of P by +1 prior sigma.
+    let predicted: [f64; 6] =
+        std::array::from_fn(|i| line.effect_per_sigma[0][i] * tilt / line.prior_sigma);
+    // y and roll move by centimetres and degrees per degree of tilt (method.md).
+    assert!(e[1].abs() > 0.002 && e[3].abs() > 0.002, "{e:?}");
+    for i in [1, 3, 5] {
+        assert!(
+            (e[i] - predicted[i]).abs() < 0.25 * predicted[i].abs() + 3e-4,
+            "axis {i}: error {:.5}, level line predicts {:.5}",
+            e[i],
+            predicted[i]
+        );
+    }
+}
