@@ -63,6 +63,8 @@ fn joint_refinement_matches_the_core_and_follows_the_use_in_solve_toggle() {
     assert!(h.query_by_label("statistical 1σ").is_some());
     assert!(h.query_by_label("total 1σ").is_some());
     assert!(h.query_by_label("Uncertainty budget").is_some());
+    assert!(h.query_by_label_contains("measured noise").is_some());
+    assert!(h.query_by_label_contains("assumed level").is_some());
     assert!(h.query_by_label("held").is_some());
     assert!(h.query_by_label_contains("strongest correlation").is_some());
 

@@ -125,6 +125,16 @@ fn pose_sigma_ui(ui: &mut egui::Ui, state: &AppState, j: &JointResult) {
             o.acquisition.source
         ));
     }
+    if let Some(n) = &j.result.measured_noise_m {
+        let mm = |v: Option<f64>| v.map_or("–".to_string(), |v| format!("{:.1}", v * 1e3));
+        ui.label(format!(
+            "measured noise (mm at 1 m / 3 m): positioning {} / {}, acquisition {} / {}",
+            mm(n.positioning.at_1m),
+            mm(n.positioning.at_3m),
+            mm(n.acquisition.at_1m),
+            mm(n.acquisition.at_3m)
+        ));
+    }
     if let Some((a, b, rho)) = r.strongest_correlation {
         ui.label(format!(
             "strongest correlation: {} with {}, ρ = {rho:+.2}",
