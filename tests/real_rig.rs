@@ -134,3 +134,60 @@ fn six_dof_with_offsets_reaches_twice_the_bound_and_reports_honest_sigma() {
     }
     assert!(failures.is_empty(), "{}", failures.join("; "));
 }
+
+/// The tester, level mode: 8 random rigs, 3 level placements × 100
+/// frames, z given, offsets within ±10 mm, P 0.1° off level, faces 0.1° off
+/// square, footprints and incidence noise. The statistical sigma alone was
+/// beaten 14× before; every error must now lie within 3 total sigma, and
+/// the statistical sigma must be seen to be too small on some axis.
+#[test]
+fn level_mode_on_real_rigs_stays_within_its_total_sigma() {
+    let mut beaten_statistical = 0;
+    for seed in 1..=8u64 {
+        let mut config = SimConfig {
+            seed,
+            frames: 100,
+            placements: 3,
+            paper: false,
+            ..SimConfig::paper()
+        };
+        config.realism = Realism::for_seed(seed, &RealismLimits::default());
+        let sim = simulate(&config).expect("simulation");
+        let captures: Vec<_> = sim.captures.iter().map(|c| c.capture.clone()).collect();
+        let inputs: Vec<CalibrationInput> = captures
+            .iter()
+            .map(|c| CalibrationInput::new(None, c, None))
+            .collect();
+        let mut settings = CalibrationSettings {
+            checks_and_advice: false,
+            ..CalibrationSettings::default()
+        };
+        settings.pipeline.solve.z = dual_lidar_calib::solve::ZPolicy::Measured(
+            sim.positioning_from_acquisition.translation.vector.z,
+        );
+        let c = calibrate(&inputs, &sim.rough, None, &settings).expect("level calibration");
+        let r = c.refinement.expect("refined");
+        let est = Pose::from_isometry(&r.positioning_from_acquisition);
+        let tru = Pose::from_isometry(&sim.positioning_from_acquisition);
+        let total = r.budget.total_sigma();
+        for i in [0, 1, 3, 4, 5] {
+            let e = if i < 3 {
+                est.xyz_m[i] - tru.xyz_m[i]
+            } else {
+                est.rpy_rad[i - 3] - tru.rpy_rad[i - 3]
+            };
+            assert!(
+                e.abs() < 3.0 * total[i],
+                "rig {seed}, axis {i}: error {e:.5} vs total sigma {:.5}",
+                total[i]
+            );
+            if e.abs() > 3.0 * r.sigma[i].unwrap_or(f64::INFINITY) {
+                beaten_statistical += 1;
+            }
+        }
+    }
+    assert!(
+        beaten_statistical > 0,
+        "these rigs should show the statistical sigma alone is not enough"
+    );
+}
