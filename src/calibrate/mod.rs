@@ -171,22 +171,58 @@ pub fn calibrate(
         .zip(&corrected)
         .map(|(i, c)| c.as_ref().unwrap_or(i.capture))
         .collect();
-    let mut calibrated = match settings.mode {
-        RefineMode::Level => calibrate_level(inputs, &captures, rough, rough_file, settings)?,
-        RefineMode::Full6Dof => calibrate_full(inputs, &captures, rough, rough_file, settings)?,
-    };
-    if let (Some(r), Some(note)) = (
-        calibrated.result.refinement.as_mut(),
-        (!calibrated.skipped.is_empty()).then(|| {
-            format!(
-                "left out of the solve because they failed: {}",
-                calibrated.skipped.join("; ")
-            )
-        }),
-    ) {
-        r.notes.push(note);
+    match settings.mode {
+        RefineMode::Level => calibrate_level(inputs, &captures, rough, rough_file, settings),
+        RefineMode::Full6Dof => calibrate_full(inputs, &captures, rough, rough_file, settings),
     }
-    Ok(calibrated)
+}
+
+/// `each(input, capture)` over the inputs: a failure stops with the
+/// capture's name, or (with `skip_failed`) is left out and named; refused
+/// when nothing is left. Gives the results and the skipped captures' lines.
+fn per_input<T>(
+    inputs: &[CalibrationInput<'_>],
+    captures: &[&Capture],
+    settings: &CalibrationSettings,
+    what: &str,
+    mut each: impl FnMut(usize, &CalibrationInput<'_>, &Capture) -> Result<T>,
+) -> Result<(Vec<T>, Vec<String>)> {
+    let mut done = Vec::new();
+    let mut skipped = Vec::new();
+    for (k, (input, capture)) in inputs.iter().zip(captures).enumerate() {
+        match each(k, input, capture) {
+            Ok(t) => done.push(t),
+            Err(e) if settings.skip_failed => skipped.push(format!("{}: {e}", input.name(k))),
+            Err(e) => return Err(prefixed(e, &input.name(k))),
+        }
+    }
+    if done.is_empty() {
+        return Err(Error::Rejected(format!(
+            "no placement could be {what} ({} failed: {})",
+            skipped.len(),
+            skipped.join("; ")
+        )));
+    }
+    Ok((done, skipped))
+}
+
+/// The notes every refined result gets, whatever the mode: which source
+/// dominates the budget, the beams the averaging dropped, the captures left out.
+fn closing_notes(
+    r: &mut Refinement,
+    names: &[String],
+    analyses: &[&PlacementAnalysis],
+    skipped: &[String],
+    mode: RefineMode,
+) {
+    r.notes.extend(notes::budget_notes(r, mode));
+    r.notes.extend(notes::beam_notes(names, analyses));
+    if !skipped.is_empty() {
+        r.notes.push(format!(
+            "left out of the solve because they failed: {}",
+            skipped.join("; ")
+        ));
+    }
 }
 
 /// Analyses one capture (averaged, segmented, assigned) and checks that it
@@ -215,33 +251,18 @@ fn calibrate_level(
 ) -> Result<Calibrated> {
     let mut timings = Timings::default();
     let mut clock = std::time::Instant::now();
-    let mut outcomes = Vec::new();
-    let mut skipped = Vec::new();
-    for (k, (input, capture)) in inputs.iter().zip(captures).enumerate() {
-        let name = input.name(k);
-        let mut pipeline = settings.pipeline;
-        pipeline.solve.forced_root = input.forced_root;
-        let solved = analysed(input, capture, rough, &pipeline, settings).and_then(|analysis| {
+    let (outcomes, skipped) =
+        per_input(inputs, captures, settings, "solved", |_, input, capture| {
+            let mut pipeline = settings.pipeline;
+            pipeline.solve.forced_root = input.forced_root;
+            let analysis = analysed(input, capture, rough, &pipeline, settings)?;
             let solution = solve_placement(&analysis.face_points, rough, &pipeline.solve)?;
             Ok(PlacementOutcome {
                 source: input.source.map(Path::to_path_buf),
                 analysis,
                 solution,
             })
-        });
-        match solved {
-            Ok(o) => outcomes.push(o),
-            Err(e) if settings.skip_failed => skipped.push(format!("{name}: {e}")),
-            Err(e) => return Err(prefixed(e, &name)),
-        }
-    }
-    if outcomes.is_empty() {
-        return Err(Error::Rejected(format!(
-            "no placement could be solved ({} failed: {})",
-            skipped.len(),
-            skipped.join("; ")
-        )));
-    }
+        })?;
     let calibration = combine(outcomes)?;
     let mut result = result_file(&calibration, rough, rough_file, &settings.pipeline);
     timings.lap("analysis and closed form", &mut clock);
@@ -249,7 +270,7 @@ fn calibrate_level(
     if settings.refine {
         let analyses: Vec<_> = calibration.placements.iter().map(|p| &p.analysis).collect();
         let solutions: Vec<_> = calibration.placements.iter().map(|p| &p.solution).collect();
-        let refine_settings = settings.refine_settings(&analyses);
+        let refine_settings = settings.refine_settings();
         let mut r = refine(
             &analyses,
             &solutions,
@@ -275,14 +296,13 @@ fn calibrate_level(
             &[],
             settings,
         )?;
-        r.notes.extend(notes::budget_notes(&r, settings.mode));
         let names: Vec<String> = calibration
             .placements
             .iter()
             .enumerate()
             .map(|(k, p)| placement_name(p.source.as_deref(), k))
             .collect();
-        r.notes.extend(notes::beam_notes(&names, &analyses));
+        closing_notes(&mut r, &names, &analyses, &skipped, settings.mode);
         let used: Vec<usize> = (0..calibration.placements.len()).collect();
         result = with_refinement(result, &calibration, &r, &used, &settings.excluded);
         result = with_budget(result, &r, settings, &analyses, &loosened);
@@ -314,25 +334,18 @@ fn calibrate_full(
     let mut timings = Timings::default();
     let mut clock = std::time::Instant::now();
     let pipeline = settings.tilted_pipeline();
-    let mut loaded = Vec::new();
-    let mut skipped = Vec::new();
-    for (k, (input, capture)) in inputs.iter().zip(captures).enumerate() {
-        let name = input.name(k);
-        match analysed(input, capture, rough, &pipeline, settings) {
-            Ok(a) => loaded.push((PathBuf::from(&name), a)),
-            Err(e) if settings.skip_failed => skipped.push(format!("{name}: {e}")),
-            Err(e) => return Err(prefixed(e, &name)),
-        }
-    }
-    if loaded.is_empty() {
-        return Err(Error::Rejected(format!(
-            "no placement could be analysed ({} failed: {})",
-            skipped.len(),
-            skipped.join("; ")
-        )));
-    }
+    let (loaded, skipped) = per_input(
+        inputs,
+        captures,
+        settings,
+        "analysed",
+        |k, input, capture| {
+            let analysis = analysed(input, capture, rough, &pipeline, settings)?;
+            Ok((PathBuf::from(input.name(k)), analysis))
+        },
+    )?;
     let analyses: Vec<&PlacementAnalysis> = loaded.iter().map(|(_, a)| a).collect();
-    let refine_settings = settings.refine_settings(&analyses);
+    let refine_settings = settings.refine_settings();
     timings.lap("analysis", &mut clock);
     let mut r = refine(&analyses, &[], rough, rough, &refine_settings)
         .map_err(|e| Error::Rejected(format!("joint 6-DoF refinement: {e}")))?;
@@ -348,12 +361,11 @@ fn calibrate_full(
         .map(|d| checks::tilt_from_vertical_rad(&d.positioning_from_target))
         .collect();
     let loosened = check_refinement(&r, None, &tilts, settings)?;
-    r.notes.extend(notes::budget_notes(&r, settings.mode));
     let names: Vec<String> = loaded
         .iter()
         .map(|(d, _)| d.display().to_string())
         .collect();
-    r.notes.extend(notes::beam_notes(&names, &analyses));
+    closing_notes(&mut r, &names, &analyses, &skipped, settings.mode);
     let pairs: Vec<(&Path, &PlacementAnalysis)> =
         loaded.iter().map(|(d, a)| (d.as_path(), a)).collect();
     let mut result = result_file_full(

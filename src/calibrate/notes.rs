@@ -9,10 +9,10 @@ use crate::refine::{sensor_sigma_m, RefineSettings, Refinement};
 use crate::scan::SensorRole;
 
 /// With 3+ placements, the face angles the data would pick (one
-/// Gauss–Newton step from the square-target solution, `shape_check`): warns
+/// Gauss–Newton step from the square-target solution, `Budget::shape_check`): warns
 /// when the target looks out of square by more than the tolerance and 3 sigma.
 pub fn squareness(refined: &Refinement, settings: &RefineSettings) -> Vec<String> {
-    let Some(shape) = refined.shape_check else {
+    let Some(shape) = refined.budget.shape_check else {
         return Vec::new();
     };
     ["A|B", "A|C", "B|C"]

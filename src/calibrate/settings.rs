@@ -1,6 +1,6 @@
 //! Every setting of a calibration, with its defaults and checks.
 
-use crate::pipeline::{PipelineSettings, PlacementAnalysis};
+use crate::pipeline::PipelineSettings;
 use crate::refine::{Priors, RefineMode, RefineSettings, DATASHEET_OFFSET_SIGMA_M};
 use crate::solve::ZPolicy;
 use crate::{Error, Result};
@@ -155,7 +155,7 @@ impl CalibrationSettings {
     }
 
     /// The refinement's settings.
-    pub fn refine_settings(&self, _analyses: &[&PlacementAnalysis]) -> RefineSettings {
+    pub fn refine_settings(&self) -> RefineSettings {
         RefineSettings {
             mode: self.mode,
             z: self.pipeline.solve.z,

@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use anyhow::Context;
 use dual_lidar_calib::calibrate::{calibrate, CalibrationInput, CalibrationSettings, Check};
 use dual_lidar_calib::geometry::Pose;
-use dual_lidar_calib::io::result_file::{write_result, ResultFile};
+use dual_lidar_calib::io::result_file::{write_result, ResultFile, SigmaRecord};
 use dual_lidar_calib::io::{load_capture_dir, read_rough_pose};
 use dual_lidar_calib::pipeline::PipelineSettings;
 use dual_lidar_calib::refine::RefineMode;
@@ -309,18 +309,7 @@ fn print_summary(result: &ResultFile, rough: &Pose) {
         );
     }
     if let Some(sigma) = &result.sigma {
-        let f = |v: Option<f64>, k: f64, unit: &str| {
-            v.map_or("held".to_string(), |v| format!("{:.2} {unit}", v * k))
-        };
-        println!(
-            "1-sigma      x {}  y {}  z {}  roll {}  pitch {}  yaw {}",
-            f(sigma.x, 1e3, "mm"),
-            f(sigma.y, 1e3, "mm"),
-            f(sigma.z, 1e3, "mm"),
-            f(sigma.roll, 1e3, "mrad"),
-            f(sigma.pitch, 1e3, "mrad"),
-            f(sigma.yaw, 1e3, "mrad")
-        );
+        println!("{}", sigma_line("1-sigma", sigma));
     }
     print_budget(result);
     println!("estimator: {}", result.estimator);
@@ -379,20 +368,28 @@ fn print_summary(result: &ResultFile, rough: &Pose) {
     println!("{}", cop_line("f_cop after", &result.f_cop_m.after));
 }
 
+/// One sigma per axis in mm and mrad, "held" for a held axis.
+fn sigma_line(label: &str, sigma: &SigmaRecord) -> String {
+    let f = |v: Option<f64>, unit: &str| {
+        v.map_or("held".to_string(), |v| format!("{:.2} {unit}", v * 1e3))
+    };
+    format!(
+        "{label:<12} x {}  y {}  z {}  roll {}  pitch {}  yaw {}",
+        f(sigma.x, "mm"),
+        f(sigma.y, "mm"),
+        f(sigma.z, "mm"),
+        f(sigma.roll, "mrad"),
+        f(sigma.pitch, "mrad"),
+        f(sigma.yaw, "mrad")
+    )
+}
+
 /// The total 1-sigma, the range offsets and the budget, source by source.
 fn print_budget(result: &ResultFile) {
     if let Some(sigma) = &result.sigma_total {
-        let f = |v: Option<f64>, k: f64, unit: &str| {
-            v.map_or("held".to_string(), |v| format!("{:.2} {unit}", v * k))
-        };
         println!(
-            "total 1-σ    x {}  y {}  z {}  roll {}  pitch {}  yaw {}  (statistical + systematic, GUM)",
-            f(sigma.x, 1e3, "mm"),
-            f(sigma.y, 1e3, "mm"),
-            f(sigma.z, 1e3, "mm"),
-            f(sigma.roll, 1e3, "mrad"),
-            f(sigma.pitch, 1e3, "mrad"),
-            f(sigma.yaw, 1e3, "mrad")
+            "{}  (statistical + systematic, GUM)",
+            sigma_line("total 1-σ", sigma)
         );
     }
     if let Some(o) = &result.range_offset_m {

@@ -117,6 +117,10 @@ pub struct Budget {
     /// Total 1-sigma of each estimated range offset (statistical plus the
     /// held sources), `None` where not estimated.
     pub offset_total_sigma_m: [Option<f64>; 2],
+    /// With the shape held: the face angles the data would pick (one
+    /// Gauss–Newton step from the square-target solution), for the
+    /// squareness check; `None` when the shape is free.
+    pub shape_check: Option<super::ShapeEstimate>,
 }
 
 impl Budget {
@@ -187,6 +191,7 @@ fn held_sources(
 /// covariance `statistical` (extrinsic block) and the inlier limit of the
 /// covariance. `level_mode` adds the level line (6-DoF estimates the tilt
 /// with the target poses).
+#[allow(clippy::too_many_arguments)]
 pub fn budget(
     problem: &Problem,
     state: &State,
@@ -195,6 +200,7 @@ pub fn budget(
     priors: &Priors,
     level_mode: bool,
     inlier_limit: f64,
+    residual_scale: f64,
 ) -> Budget {
     let mut lines = vec![BudgetLine {
         source: BudgetSource::RangeNoise,
@@ -209,7 +215,16 @@ pub fn budget(
     for (_, slots, _) in &sources {
         extended.free.extend(slots.iter().copied());
     }
-    let h = extended.normal_equations(state, false, inlier_limit).h;
+    // The face angles join the extended problem even without a prior, for
+    // the squareness check: one normal-equations pass serves both.
+    for i in 0..3 {
+        if !extended.free.contains(&Slot::Shape(i)) {
+            extended.free.push(Slot::Shape(i));
+        }
+    }
+    let normal = extended.normal_equations(state, false, inlier_limit);
+    let shape_check = shape_step(&extended, &normal, n_free, residual_scale);
+    let h = normal.h;
     let h_ff = h.view((0, 0), (n_free, n_free)).into_owned();
     let inverse = h_ff
         .try_inverse()
@@ -271,36 +286,38 @@ pub fn budget(
         lines,
         total_covariance,
         offset_total_sigma_m,
+        shape_check,
     }
 }
 
-/// The target's face angles as one Gauss–Newton step from the solution with
-/// a square target: the squareness check, without a second solve. `None`
-/// when the shape is already free or the extended problem is singular.
-pub fn linear_shape_estimate(
-    problem: &Problem,
-    state: &State,
-    inlier_limit: f64,
+/// One Gauss–Newton step of the free parameters and the held face angles
+/// from the solution (the other held sources stay held), as the face
+/// angles with their 1-sigma; `None` when the shape is already free or the
+/// system is singular.
+fn shape_step(
+    extended: &Problem,
+    normal: &super::problem::Normal,
+    n_free: usize,
     residual_scale: f64,
 ) -> Option<super::ShapeEstimate> {
-    if problem.free.contains(&Slot::Shape(0)) {
+    let shape_cols: Vec<usize> = (0..3)
+        .map(|i| extended.free.iter().position(|s| *s == Slot::Shape(i)))
+        .collect::<Option<_>>()?;
+    if shape_cols.iter().any(|&c| c < n_free) {
         return None;
     }
-    let mut extended = problem.clone();
-    extended.free.extend((0..3).map(Slot::Shape));
-    let normal = extended.normal_equations(state, false, inlier_limit);
-    let inverse = normal.h.clone().try_inverse()?;
-    if !inverse.iter().all(|v| v.is_finite()) {
-        return None;
-    }
-    let step = -(&inverse * &normal.g);
-    let n = problem.free.len();
-    let shape = [step[n], step[n + 1], step[n + 2]];
+    let idx: Vec<usize> = (0..n_free).chain(shape_cols.iter().copied()).collect();
+    let h = DMatrix::from_fn(idx.len(), idx.len(), |r, c| normal.h[(idx[r], idx[c])]);
+    let g = nalgebra::DVector::from_fn(idx.len(), |r, _| normal.g[idx[r]]);
+    let inverse = h
+        .try_inverse()
+        .filter(|m| m.iter().all(|v| v.is_finite()))?;
+    let step = -(&inverse * g);
+    let shape = [step[n_free], step[n_free + 1], step[n_free + 2]];
     let sigma_rad =
-        std::array::from_fn(|i| (inverse[(n + i, n + i)].max(0.0)).sqrt() * residual_scale);
-    let dihedral_rad = super::TargetShape::from_array(shape).dihedral_angles_rad();
+        std::array::from_fn(|i| inverse[(n_free + i, n_free + i)].max(0.0).sqrt() * residual_scale);
     Some(super::ShapeEstimate {
-        dihedral_rad,
+        dihedral_rad: super::TargetShape::from_array(shape).dihedral_angles_rad(),
         sigma_rad,
     })
 }
