@@ -2,7 +2,8 @@
 //! frames and 3 x 100 frames averaged over placements), for the README's
 //! comparison table. `cargo run --release --example closed_form_paper`
 
-use dual_lidar_calib::evaluate::{monte_carlo, pose_error, rmse};
+use dual_lidar_calib::evaluate::{monte_carlo, rmse};
+use dual_lidar_calib::geometry::pose_error;
 use dual_lidar_calib::pipeline::{solve_capture, PipelineSettings};
 use dual_lidar_calib::sim::{simulate, SimConfig};
 use dual_lidar_calib::solve::{combine_placements, ZPolicy};

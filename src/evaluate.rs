@@ -5,29 +5,12 @@
 use nalgebra::Isometry3;
 
 use crate::assign::Role;
+use crate::geometry::pose_error;
 use crate::pipeline::{solve_capture, PipelineSettings};
 use crate::scan::{AveragedScan, ScanPoint};
 use crate::sim::{simulate, SimCapture, SimConfig, Simulation};
 use crate::solve::{solve_placement, FacePoints, PlacementSolution};
 use crate::Result;
-
-/// Pose error of a solution: `[x, y, z, roll, pitch, yaw]` (m, rad), as the
-/// difference of the components of the estimate and the truth.
-pub fn pose_error(estimate: &Isometry3<f64>, truth: &Isometry3<f64>) -> [f64; 6] {
-    let e = crate::geometry::Pose::from_isometry(estimate);
-    let t = crate::geometry::Pose::from_isometry(truth);
-    let wrap = |a: f64| {
-        (a + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI
-    };
-    [
-        e.xyz_m[0] - t.xyz_m[0],
-        e.xyz_m[1] - t.xyz_m[1],
-        e.xyz_m[2] - t.xyz_m[2],
-        wrap(e.rpy_rad[0] - t.rpy_rad[0]),
-        wrap(e.rpy_rad[1] - t.rpy_rad[1]),
-        wrap(e.rpy_rad[2] - t.rpy_rad[2]),
-    ]
-}
 
 /// Face points taken from the simulator's truth labels (per averaged beam).
 pub fn true_face_points(capture: &SimCapture) -> FacePoints {

@@ -15,7 +15,7 @@ use assign_robust_common::{
     wall_clearance_m, Tally, Verdict,
 };
 use dual_lidar_calib::assign::AssignParams;
-use dual_lidar_calib::evaluate::pose_error;
+use dual_lidar_calib::geometry::pose_error;
 use dual_lidar_calib::geometry::Pose;
 use dual_lidar_calib::pipeline::{combine, solve_capture, PipelineSettings, PlacementOutcome};
 use dual_lidar_calib::segment::{SegmentMethod, SegmentParams};

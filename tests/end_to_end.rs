@@ -1,7 +1,8 @@
 //! End-to-end: simulated captures with known truth through the whole
 //! pipeline (averaging, segmentation, auto-assignment, closed form).
 
-use dual_lidar_calib::evaluate::{monte_carlo, pose_error, solve_with_true_labels};
+use dual_lidar_calib::evaluate::{monte_carlo, solve_with_true_labels};
+use dual_lidar_calib::geometry::pose_error;
 use dual_lidar_calib::pipeline::{solve_capture, PipelineSettings};
 use dual_lidar_calib::sim::{simulate, SimConfig};
 use dual_lidar_calib::solve::ZPolicy;

@@ -11,7 +11,7 @@ use nalgebra::Isometry3;
 
 use super::{cramer_rao_bound, efficient_error, simulate, truth_assignment, SimConfig, Simulation};
 use crate::assign::{Assignment, BearingWindow};
-use crate::evaluate::pose_error;
+use crate::geometry::pose_error;
 use crate::pipeline::{analyse_capture, PipelineSettings, PlacementAnalysis};
 use crate::refine::{refine, RefineMode, RefineSettings, Refinement};
 use crate::solve::{combine_placements, solve_placement, PlacementSolution, ZPolicy};
