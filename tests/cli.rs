@@ -173,3 +173,66 @@ fn tilted_placements_solve_all_six_axes() {
     }
     assert!(result.f_cop_m.after.all < 0.2 * result.f_cop_m.before.all);
 }
+
+#[test]
+fn rough_pose_is_found_in_the_captures_parent_without_rough_flag() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("result.json");
+    let output = Command::new(BIN)
+        .arg("solve")
+        .args([
+            sample("placement_1"),
+            sample("placement_2"),
+            sample("placement_3"),
+        ])
+        .arg("--out")
+        .arg(&out)
+        .arg("--no-refine")
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&output.stdout).to_string();
+    assert!(
+        output.status.success(),
+        "{stdout}\n{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let expected = format!(
+        "rough pose: {} (found in the captures' parent directory)",
+        sample("rough.json")
+    );
+    assert!(stdout.lines().any(|l| l == expected), "{stdout}");
+    let result = read_result(&out).unwrap();
+    assert_eq!(result.inputs.rough_file, Some(sample("rough.json")));
+}
+
+#[test]
+fn no_rough_pose_anywhere_is_a_clear_error_and_writes_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let capture = dir.path().join("placement_1");
+    std::fs::create_dir(&capture).unwrap();
+    for file in ["positioning.json", "acquisition.json"] {
+        std::fs::copy(
+            Path::new(&sample("placement_1")).join(file),
+            capture.join(file),
+        )
+        .unwrap();
+    }
+    let out = dir.path().join("result.json");
+    let output = Command::new(BIN)
+        .arg("solve")
+        .arg(&capture)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&output.stderr).to_string();
+    assert!(!output.status.success(), "{stderr}");
+    assert!(stderr.contains("no rough.json in"), "{stderr}");
+    assert!(stderr.contains(&capture.display().to_string()), "{stderr}");
+    assert!(
+        stderr.contains(&dir.path().display().to_string()),
+        "{stderr}"
+    );
+    assert!(stderr.contains("--rough FILE"), "{stderr}");
+    assert!(!out.exists(), "a result was written");
+}

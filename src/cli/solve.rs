@@ -1,13 +1,13 @@
 //! `dual-lidar-calib solve`: solve each capture, report each, combine,
 //! write the result file atomically.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 use dual_lidar_calib::calibrate::{calibrate, CalibrationInput, CalibrationSettings, Check};
 use dual_lidar_calib::geometry::Pose;
 use dual_lidar_calib::io::result_file::{write_result, ResultFile, SigmaRecord};
-use dual_lidar_calib::io::{load_capture_dir, read_rough_pose};
+use dual_lidar_calib::io::{find_rough_pose, load_capture_dir, read_rough_pose, rough_candidates};
 use dual_lidar_calib::pipeline::PipelineSettings;
 use dual_lidar_calib::refine::RefineMode;
 use dual_lidar_calib::segment::SegmentMethod;
@@ -20,9 +20,10 @@ pub struct SolveArgs {
     /// acquisition.json [+ assignment.json]).
     #[arg(required = true)]
     pub captures: Vec<PathBuf>,
-    /// Rough pose file ({"xyz": [..], "rpy": [..]} or {"matrix": [[..]]}).
+    /// Rough pose file ({"xyz": [..], "rpy": [..]} or {"matrix": [[..]]});
+    /// without it, rough.json beside a capture or in its parent directory.
     #[arg(long)]
-    pub rough: PathBuf,
+    pub rough: Option<PathBuf>,
     /// Result file to write (written atomically).
     #[arg(long)]
     pub out: PathBuf,
@@ -201,9 +202,36 @@ pub fn calibration_settings(
     })
 }
 
+/// The rough pose file: `--rough`, or the one found beside the captures
+/// (announced on one line); an error naming where it looked otherwise.
+fn rough_file(args: &SolveArgs) -> anyhow::Result<PathBuf> {
+    if let Some(path) = &args.rough {
+        return Ok(path.clone());
+    }
+    let dirs: Vec<&Path> = args.captures.iter().map(PathBuf::as_path).collect();
+    if let Some(found) = find_rough_pose(&dirs) {
+        println!(
+            "rough pose: {} (found {})",
+            found.path.display(),
+            found.place
+        );
+        return Ok(found.path);
+    }
+    let looked: Vec<String> = rough_candidates(&dirs)
+        .iter()
+        .filter_map(|(path, _)| path.parent())
+        .map(|dir| dir.display().to_string())
+        .collect();
+    anyhow::bail!(
+        "no rough pose: --rough not given and no rough.json in {}; give one with --rough FILE",
+        looked.join(", ")
+    )
+}
+
 pub fn run(args: SolveArgs) -> anyhow::Result<()> {
     let started = std::time::Instant::now();
-    let rough = read_rough_pose(&args.rough)?;
+    let rough_path = rough_file(&args)?;
+    let rough = read_rough_pose(&rough_path)?;
     let (dirs, excluded) = selected(&args)?;
     let settings = calibration_settings(&args, excluded)?;
     let mut loaded = Vec::new();
@@ -223,7 +251,7 @@ pub fn run(args: SolveArgs) -> anyhow::Result<()> {
         println!("{line}");
     }
     let loading = started.elapsed();
-    let calibrated = calibrate(&inputs, &rough, Some(&args.rough), &settings)?;
+    let calibrated = calibrate(&inputs, &rough, Some(&rough_path), &settings)?;
     for line in &calibrated.skipped {
         println!("skipped: {line}");
     }
