@@ -7,8 +7,8 @@ mod gui_common;
 use std::path::PathBuf;
 
 use dual_lidar_calib::assign::{window_for_segment, Role};
-use dual_lidar_calib::gui::state::{AssignmentOrigin, CaptureStatus};
-use dual_lidar_calib::gui::Command;
+use dual_lidar_calib::gui::model::{AssignmentOrigin, CaptureStatus};
+use dual_lidar_calib::gui::ModelCommand as Command;
 use dual_lidar_calib::io::session::CaptureSource;
 use dual_lidar_calib::io::{load_capture_dir, read_rough_pose};
 use dual_lidar_calib::pipeline::{solve_capture, PipelineSettings};
@@ -20,19 +20,24 @@ use gui_common::*;
 fn loading_auto_assigns_and_solve_matches_the_pipeline() {
     let mut h = loaded_sample();
     let c = &app(&h).state().captures[0];
-    assert_eq!(c.status(), CaptureStatus::Assigned, "{:?}", c.load_error);
+    assert_eq!(
+        app(&h).state().status(c),
+        CaptureStatus::Assigned,
+        "{:?}",
+        c.load_error()
+    );
     assert_eq!(c.origin, AssignmentOrigin::Auto);
     assert!(c.issues.is_empty(), "{:?}", c.issues);
     click(&mut h, "Solve");
     settle(&mut h);
     let c = &app(&h).state().captures[0];
     assert_eq!(
-        c.status(),
+        app(&h).state().status(c),
         CaptureStatus::Solved,
         "{:?}",
-        c.solved.as_ref().map(|r| r.as_ref().err())
+        app(&h).state().refusal(c)
     );
-    let got = &c.solution().expect("solved").solution;
+    let got = &app(&h).state().solution(c).expect("solved").solution;
     let loaded = load_capture_dir(&sample().join("placement_1")).unwrap();
     let rough = read_rough_pose(&sample().join("rough.json")).unwrap();
     let (_, want) =
@@ -45,8 +50,10 @@ fn loading_auto_assigns_and_solve_matches_the_pipeline() {
     assert!((got.f_cop_after.all - want.f_cop_after.all).abs() < 1e-9);
     assert_eq!(got.chosen_root, want.chosen_root);
     assert!(app(&h).state().unsaved_result);
-    // The result panel shows the calibrated column and the judge tab draws.
-    assert!(h.query_by_label("calibrated").is_some());
+    // The placement's own closed form is labelled as such; the result
+    // (the joint solve) has its own column; the judge tab draws.
+    assert!(h.query_by_label("closed form").is_some());
+    assert!(h.query_by_label("result").is_some());
     click(&mut h, "Before / after");
     assert!(h.query_by_label_contains("Coplanarity f_cop").is_some());
 }
@@ -55,7 +62,7 @@ fn loading_auto_assigns_and_solve_matches_the_pipeline() {
 fn clicking_a_segment_and_a_role_button_reassigns_it() {
     let mut h = loaded_sample();
     let c = &app(&h).state().captures[0];
-    let auto = c.auto.clone().unwrap().unwrap();
+    let auto = c.auto().cloned().unwrap().unwrap();
     let [_, lb, _] = auto.acquisition_segments;
     let old_la = c.draft.get(Role::LA).unwrap();
     // Click the L_B segment where it is drawn.
@@ -86,7 +93,7 @@ fn clicking_a_segment_and_a_role_button_reassigns_it() {
     );
     click(&mut h, "Set L_A");
     let c = &app(&h).state().captures[0];
-    let view = c.views.as_ref().unwrap().acquisition.clone();
+    let view = c.views().unwrap().acquisition.clone();
     let seg = *view.segments.iter().find(|s| s.id == lb).unwrap();
     let new_la = c.draft.get(Role::LA).unwrap();
     assert_ne!(new_la, old_la);
@@ -103,7 +110,7 @@ fn clicking_a_segment_and_a_role_button_reassigns_it() {
         h.query_by_label(&text).is_some(),
         "issue shown: {text} / {issues:?}"
     );
-    assert!(!app(&h).state().captures[0].can_solve());
+    assert!(!app(&h).state().can_solve(&app(&h).state().captures[0]));
     // Back to the automatic suggestion.
     click(&mut h, "Use automatic suggestion");
     let c = &app(&h).state().captures[0];
@@ -147,8 +154,8 @@ fn a_bad_file_shows_the_core_error_without_crashing() {
     click(&mut h, "Open capture");
     settle(&mut h);
     let c = &app(&h).state().captures[0];
-    assert_eq!(c.status(), CaptureStatus::Error);
-    assert_eq!(c.load_error.as_deref(), Some(expected.as_str()));
+    assert_eq!(app(&h).state().status(c), CaptureStatus::Error);
+    assert_eq!(c.load_error(), Some(expected.as_str()));
     assert!(expected.contains("positioning.json"), "{expected}");
     assert!(
         !h.query_all_by_label(&expected)
@@ -165,7 +172,7 @@ fn a_bad_file_shows_the_core_error_without_crashing() {
     );
     settle(&mut h);
     assert_eq!(
-        app(&h).state().captures[1].status(),
+        app(&h).state().status(&app(&h).state().captures[1]),
         CaptureStatus::Assigned
     );
 }
@@ -175,8 +182,9 @@ fn picking_the_other_root_changes_the_pose_or_shows_the_reason() {
     let mut h = loaded_sample();
     click(&mut h, "Solve");
     settle(&mut h);
-    let first = app(&h).state().captures[0]
-        .solution()
+    let first = app(&h)
+        .state()
+        .solution(&app(&h).state().captures[0])
         .unwrap()
         .solution
         .clone();
@@ -192,7 +200,11 @@ fn picking_the_other_root_changes_the_pose_or_shows_the_reason() {
     settings.solve.forced_root = Some(other);
     match solve_capture(&loaded.capture, None, &rough, &settings) {
         Ok((_, want)) => {
-            let got = &c.solution().expect("solved with the other root").solution;
+            let got = &app(&h)
+                .state()
+                .solution(c)
+                .expect("solved with the other root")
+                .solution;
             assert_eq!(got.chosen_root, other);
             assert!(
                 pose_diff(
@@ -208,9 +220,12 @@ fn picking_the_other_root_changes_the_pose_or_shows_the_reason() {
             );
         }
         Err(e) => {
-            let shown = format!("refused: {e}");
-            assert!(matches!(&c.solved, Some(Err(m)) if *m == e.to_string()));
-            assert!(h.query_by_label(&shown).is_some(), "reason shown: {shown}");
+            let shown = format!("solve refused: {e}");
+            assert_eq!(app(&h).state().refusal(c), Some(e.to_string().as_str()));
+            assert!(
+                h.query_all_by_label(&shown).next().is_some(),
+                "reason shown: {shown}"
+            );
         }
     }
     click(&mut h, "Let the solver choose the root");
@@ -218,7 +233,7 @@ fn picking_the_other_root_changes_the_pose_or_shows_the_reason() {
     let c = &app(&h).state().captures[0];
     assert_eq!(c.forced_root, None);
     assert_eq!(
-        c.solution().unwrap().solution.chosen_root,
+        app(&h).state().solution(c).unwrap().solution.chosen_root,
         first.chosen_root
     );
 }
@@ -248,11 +263,11 @@ fn three_captures_of_100_frames_load_solve_and_stay_responsive() {
     assert_eq!(caps.len(), 3);
     for c in caps {
         assert_eq!(
-            c.status(),
+            app(&h).state().status(c),
             CaptureStatus::Solved,
             "{}: {:?}",
             c.name,
-            c.solved.as_ref().map(|r| r.as_ref().err())
+            app(&h).state().refusal(c)
         );
     }
     // Frames while the pointer moves over the scan views (no job running).

@@ -5,7 +5,7 @@
 
 mod gui_common;
 
-use dual_lidar_calib::gui::{final_pose, Command};
+use dual_lidar_calib::gui::ModelCommand as Command;
 use dual_lidar_calib::io::session::read_session;
 use dual_lidar_calib::refine::Refinement;
 use egui_kittest::kittest::Queryable;
@@ -57,15 +57,16 @@ fn joint_refinement_matches_the_core_and_follows_the_use_in_solve_toggle() {
     assert_eq!(all.sigma, want.sigma);
     assert!(all.sigma[2].is_none(), "z is held in level mode");
     // The copied / exported pose is the refined one.
-    let pose = final_pose(app(&h).state()).unwrap();
+    let pose = app(&h).state().final_pose().unwrap();
     assert!(pose_diff(&pose, &want.positioning_from_acquisition) < 1e-12);
-    assert!(h.query_by_label("Joint refinement").is_some());
+    assert!(h.query_by_label("Result").is_some());
     assert!(h.query_by_label("statistical 1σ").is_some());
-    assert!(h.query_by_label("total 1σ").is_some());
+    assert!(h.query_all_by_label("total 1σ").count() >= 1);
     assert!(h.query_by_label("Uncertainty budget").is_some());
     assert!(h.query_by_label_contains("measured noise").is_some());
     assert!(h.query_by_label_contains("assumed level").is_some());
-    assert!(h.query_by_label("held").is_some());
+    // z is held in level mode: said in the result and in the details.
+    assert!(h.query_by_label_contains("held (±").is_some());
     assert!(h.query_by_label_contains("strongest correlation").is_some());
 
     // Leave placement 2 out: the refinement runs again over 1 and 3.

@@ -5,8 +5,8 @@
 mod gui_common;
 
 use dual_lidar_calib::assign::Role;
-use dual_lidar_calib::gui::state::CaptureStatus;
-use dual_lidar_calib::gui::{AppOptions, Command};
+use dual_lidar_calib::gui::model::CaptureStatus;
+use dual_lidar_calib::gui::{AppOptions, ModelCommand as Command};
 use dual_lidar_calib::io::session::CaptureSource;
 use dual_lidar_calib::scan::SensorRole;
 use egui_kittest::kittest::Queryable;
@@ -25,8 +25,8 @@ fn a_session_saves_and_restores_the_whole_state() {
     );
     settle(&mut h);
     let lc = app(&h).state().captures[0]
-        .auto
-        .clone()
+        .auto()
+        .cloned()
         .unwrap()
         .unwrap()
         .acquisition_segments[2];
@@ -98,7 +98,7 @@ fn the_last_session_reopens_on_start_unless_told_not_to() {
         }
     );
     assert_eq!(
-        caps[0].status(),
+        app(&again).state().status(&caps[0]),
         CaptureStatus::Assigned,
         "rough pose restored too"
     );

@@ -8,7 +8,7 @@ mod gui_common;
 
 use std::path::{Path, PathBuf};
 
-use dual_lidar_calib::gui::{final_pose, AppOptions};
+use dual_lidar_calib::gui::AppOptions;
 use dual_lidar_calib::io::result_file::read_result;
 use dual_lidar_calib::io::session::read_session;
 use dual_lidar_calib::refine::{RefineMode, Refinement};
@@ -67,18 +67,16 @@ fn six_dof_mode_matches_the_core_and_exports_the_full_result() {
     assert!(d < 1e-9, "GUI and core 6-DoF refinement differ by {d:e}");
     assert!(got.sigma[2].is_some(), "z is estimated in 6-DoF mode");
     assert!(got.sigma.iter().all(|s| s.is_some()), "{:?}", got.sigma);
-    assert!(h
-        .query_by_label("z estimated from tilted placements")
-        .is_some());
-    assert!(h.query_by_label("held").is_none());
-    let pose = final_pose(app(&h).state()).unwrap();
+    // Every axis shows a sigma: nothing is "held".
+    assert!(h.query_by_label_contains("held").is_none());
+    let pose = app(&h).state().final_pose().unwrap();
     assert!(pose_diff(&pose, &want.positioning_from_acquisition) < 1e-12);
 
     // The export is the full 6-DoF result.
     let out = dir.path().join("calibration.json");
     push(
         &mut h,
-        dual_lidar_calib::gui::Command::ExportResult(out.clone()),
+        dual_lidar_calib::gui::ModelCommand::ExportResult(out.clone()),
     );
     settle(&mut h);
     let file = read_result(&out).expect("result written");
@@ -89,7 +87,7 @@ fn six_dof_mode_matches_the_core_and_exports_the_full_result() {
     let session = dir.path().join("session.json");
     push(
         &mut h,
-        dual_lidar_calib::gui::Command::SaveSession(session.clone()),
+        dual_lidar_calib::gui::ModelCommand::SaveSession(session.clone()),
     );
     settle(&mut h);
     assert_eq!(

@@ -5,7 +5,7 @@
 
 use std::path::PathBuf;
 
-use dual_lidar_calib::gui::{AppOptions, CalibApp, CentralTab, Command};
+use dual_lidar_calib::gui::{AppOptions, CalibApp, CentralTab, UiCommand};
 use egui_kittest::Harness;
 
 type App = Option<CalibApp>;
@@ -32,11 +32,20 @@ fn solved(size: [f32; 2], dark: bool) -> Harness<'static, App> {
         None,
     );
     h.step();
-    h.state_mut().as_mut().unwrap().push(Command::SetDark(dark));
+    h.state_mut()
+        .as_mut()
+        .unwrap()
+        .push(UiCommand::SetDark(dark));
     for _ in 0..2000 {
         h.step();
         let app = h.state().as_ref().unwrap();
-        if app.is_idle() && app.state().captures.iter().all(|c| c.solution().is_some()) {
+        if app.is_idle()
+            && app
+                .state()
+                .captures
+                .iter()
+                .all(|c| app(&h).state().solution(c).is_some())
+        {
             break;
         }
         std::thread::sleep(std::time::Duration::from_millis(5));

@@ -14,14 +14,18 @@ pub struct GuiArgs {
     /// Solve each capture as soon as it is loaded and assigned.
     #[arg(long)]
     pub solve: bool,
-    /// Do not reopen the last session on start (and do not read or write
-    /// the GUI's settings file).
+    /// Do not reopen the last session on start (the session is still
+    /// autosaved on quit, and the settings file still kept).
     #[arg(long)]
     pub no_restore: bool,
+    /// Neither read nor write the GUI's settings file (recent captures,
+    /// theme, autosaved session): a run that leaves no trace.
+    #[arg(long)]
+    pub no_config: bool,
 }
 
 pub fn run(args: GuiArgs) -> anyhow::Result<()> {
-    let config_dir = if args.no_restore {
+    let config_dir = if args.no_config {
         None
     } else {
         dual_lidar_calib::gui::config::default_config_dir()

@@ -1,25 +1,25 @@
-//! The app: its model, the command queue, the worker, and the frame loop
-//! (poll replies → draw panels, which push commands → apply commands).
+//! The app: the model, the panels, the GUI's own settings, and the frame
+//! loop: take replies → draw panels (they push commands) → keys and dropped
+//! files → apply the commands → ask for another frame if anything changed,
+//! so an applied command is seen at once, not at the next input event.
 
 use std::path::PathBuf;
+use std::sync::Arc;
 
-use super::command::{CaptureId, Command};
+use super::command::{CaptureId, Command, CommandSink, DialogPurpose, ModelCommand, UiCommand};
 use super::config::ConfigStore;
-use super::state::AppState;
+use super::model::{AppState, Model};
+use super::panels::{CentralTab, Panels, ViewContext};
 use super::worker::Worker;
-use super::{
-    assignment_panel, captures_panel, export, joint_panel, judge_panel, result_panel, rough_panel,
-    scan_view, segment_panel,
-};
 use crate::assign::Role;
-use crate::io::session::CaptureSource;
+use crate::io::session::{write_session, CaptureSource};
 
 /// How the app starts.
 #[derive(Debug, Clone, Default)]
 pub struct AppOptions {
     /// Capture directories to open.
     pub captures: Vec<PathBuf>,
-    /// A rough pose file to read.
+    /// A rough pose file to read (else `rough.json` is looked for beside the captures).
     pub rough: Option<PathBuf>,
     /// Solve each capture as soon as it is ready.
     pub solve: bool,
@@ -31,147 +31,106 @@ pub struct AppOptions {
     pub show_frame_time: bool,
 }
 
-/// Which big view the centre shows.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum CentralTab {
-    Scans,
-    Judge,
-}
-
-/// Before/after choice of the judge views.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum JudgeMode {
-    Rough,
-    Calibrated,
-    SideBySide,
-}
-
-/// What only the widgets need: typed text, tabs, view toggles.
-#[derive(Debug, Clone)]
-pub struct UiState {
-    pub capture_path: String,
-    pub positioning_path: String,
-    pub acquisition_path: String,
-    pub rough_path: String,
-    pub session_path: String,
-    pub export_path: String,
-    /// x, y, z (mm), roll, pitch, yaw (°) as typed.
-    pub rough_fields: [String; 6],
-    /// A rough field was typed in since the pose was last applied.
-    pub rough_edited: bool,
-    pub z_field: String,
-    pub tab: CentralTab,
-    pub judge_mode: JudgeMode,
-    pub quit_dialog: bool,
-    pub quit_confirmed: bool,
-    /// A window edge being dragged in a scan view: role, which edge (0 min, 1 max).
-    pub dragging: Option<(Role, usize)>,
-    /// Scan views start zoomed on the assigned faces (else the whole scan).
-    pub zoom_target: bool,
-    /// Reset the scan views' bounds on the next frame.
-    pub reset_scan_views: bool,
-    /// CPU time of the last frames' `frame_ui` (ms, smoothed).
-    pub frame_ms: f32,
-}
-
-impl Default for UiState {
-    fn default() -> Self {
-        UiState {
-            capture_path: String::new(),
-            positioning_path: String::new(),
-            acquisition_path: String::new(),
-            rough_path: String::new(),
-            session_path: String::new(),
-            export_path: "calibration.json".into(),
-            rough_fields: Default::default(),
-            rough_edited: false,
-            z_field: String::new(),
-            tab: CentralTab::Scans,
-            judge_mode: JudgeMode::SideBySide,
-            quit_dialog: false,
-            quit_confirmed: false,
-            dragging: None,
-            zoom_target: true,
-            reset_scan_views: false,
-            frame_ms: 0.0,
-        }
-    }
+/// Replies of the app's own jobs (dialogs, its settings file).
+#[derive(Debug)]
+pub enum UiReply {
+    Dialog {
+        purpose: DialogPurpose,
+        path: Option<PathBuf>,
+    },
+    ConfigWritten {
+        path: PathBuf,
+        result: Result<(), String>,
+    },
 }
 
 /// The calibration GUI.
 pub struct CalibApp {
-    pub(super) state: AppState,
-    pub(super) ui: UiState,
-    pub(super) commands: Vec<Command>,
-    pub(super) worker: Worker,
-    pub(super) config: Option<ConfigStore>,
-    pub(super) ctx: egui::Context,
-    /// Solve captures as they become ready (`--solve`).
-    pub(super) solve_on_load: bool,
+    model: Model,
+    panels: Panels,
+    jobs: Worker<UiReply>,
+    config: Option<ConfigStore>,
+    ctx: egui::Context,
+    dark: bool,
     show_frame_time: bool,
+    frame_ms: f32,
+    /// Commands pushed from outside the frame (start-up, tests).
+    queued: Vec<Command>,
+    /// Errors of the app's own jobs (shown with the model's messages).
+    ui_errors: Vec<String>,
 }
 
 impl CalibApp {
     pub fn new(ctx: &egui::Context, options: AppOptions) -> Self {
         let config = options.config_dir.as_deref().map(ConfigStore::open);
+        let waker_ctx = ctx.clone();
+        let waker: super::worker::Waker = Arc::new(move || waker_ctx.request_repaint());
         let mut app = CalibApp {
-            state: AppState::default(),
-            ui: UiState::default(),
-            commands: Vec::new(),
-            worker: Worker::new(ctx),
+            model: Model::new(waker.clone()),
+            panels: Panels::default(),
+            jobs: Worker::new(waker),
+            dark: config.as_ref().and_then(|c| c.config.dark).unwrap_or(true),
             config,
             ctx: ctx.clone(),
-            solve_on_load: options.solve,
             show_frame_time: options.show_frame_time,
+            frame_ms: 0.0,
+            queued: Vec::new(),
+            ui_errors: Vec::new(),
         };
-        if let Some(dark) = app.config.as_ref().and_then(|c| c.config.dark) {
-            app.state.dark = dark;
-        }
+        app.model.state.solve_on_load = options.solve;
         app.apply_theme();
+        // Labels are not selectable: a drag on a panel border resizes it
+        // instead of selecting text (values are copied with the buttons).
+        ctx.all_styles_mut(|s| s.interaction.selectable_labels = false);
         if let Some(rough) = options.rough {
-            app.ui.rough_path = rough.display().to_string();
-            app.push(Command::LoadRoughFile(rough));
+            app.push(ModelCommand::LoadRoughFile(rough));
         }
         if !options.captures.is_empty() {
             for dir in options.captures {
-                app.push(Command::LoadCapture(CaptureSource::Dir { dir }));
+                app.push(ModelCommand::LoadCapture(CaptureSource::Dir { dir }));
             }
         } else if options.restore {
             if let Some(path) = app.config.as_ref().and_then(|c| c.session_to_restore()) {
-                app.push(Command::LoadSession(path));
+                app.push(ModelCommand::LoadSession(path));
             }
         }
-        app.apply_commands();
+        app.apply_queued();
         app
     }
 
-    /// Queues a command (applied after the next frame's panels are drawn, or by `apply_commands`).
-    pub fn push(&mut self, command: Command) {
-        self.commands.push(command);
+    /// Queues a command (applied after the next frame's panels are drawn, or by `apply_queued`).
+    pub fn push(&mut self, command: impl Into<Command>) {
+        self.queued.push(command.into());
     }
 
     /// Applies the queued commands now.
-    pub fn apply_commands(&mut self) {
-        while !self.commands.is_empty() {
-            let commands = std::mem::take(&mut self.commands);
-            for command in commands {
-                self.apply(command);
-            }
-        }
+    pub fn apply_queued(&mut self) {
+        let commands = std::mem::take(&mut self.queued);
+        self.apply(commands);
     }
 
     pub fn state(&self) -> &AppState {
-        &self.state
+        &self.model.state
+    }
+
+    /// The whole state as a session.
+    pub fn to_session(&self) -> crate::io::session::Session {
+        self.model.to_session()
     }
 
     /// Background jobs still running.
     pub fn busy(&self) -> usize {
-        self.worker.busy()
+        self.model.busy() + self.jobs.busy()
     }
 
     /// No job running and no command waiting.
     pub fn is_idle(&self) -> bool {
-        self.worker.busy() == 0 && self.commands.is_empty()
+        self.busy() == 0 && self.queued.is_empty()
+    }
+
+    /// Errors of the app's own jobs (its settings file, dialogs).
+    pub fn ui_errors(&self) -> &[String] {
+        &self.ui_errors
     }
 
     /// Where a segment of the shown capture was drawn (screen points), for a
@@ -181,16 +140,37 @@ impl CalibApp {
         sensor: crate::scan::SensorRole,
         id: usize,
     ) -> Option<egui::Pos2> {
-        scan_view::segment_screen_pos(&self.ctx, self.state.shown()?, sensor, id)
+        super::panels::segment_screen_pos(&self.ctx, self.model.state.shown()?, sensor, id)
     }
 
     /// The id of the capture shown.
     pub fn shown_id(&self) -> Option<CaptureId> {
-        self.state.selected
+        self.model.state.selected
     }
 
-    pub(super) fn apply_theme(&self) {
-        self.ctx.set_visuals(if self.state.dark {
+    /// Shows the scans or the before/after views.
+    pub fn set_tab(&mut self, tab: CentralTab) {
+        self.panels.tab = tab;
+    }
+
+    /// Smoothed CPU time of a frame (ms), as shown in the status bar.
+    pub fn frame_ms(&self) -> f32 {
+        self.frame_ms
+    }
+
+    /// The quit question is open.
+    pub fn quit_dialog_open(&self) -> bool {
+        self.panels.quit_open()
+    }
+
+    /// Runs a job that panics (tests of the failure path).
+    #[doc(hidden)]
+    pub fn run_panicking_job(&mut self) {
+        self.model.run_panicking_job();
+    }
+
+    fn apply_theme(&self) {
+        self.ctx.set_visuals(if self.dark {
             egui::Visuals::dark()
         } else {
             egui::Visuals::light()
@@ -200,173 +180,255 @@ impl CalibApp {
     /// One frame: replies, panels, keys, commands, close request.
     pub fn frame_ui(&mut self, ui: &mut egui::Ui) {
         let start = std::time::Instant::now();
-        for reply in self.worker.poll() {
+        let mut changed = self.model.poll();
+        for reply in self.jobs.poll() {
+            changed = true;
             self.handle(reply);
         }
-        self.apply_commands();
-        let mut commands = Vec::new();
-        self.panels_ui(ui, &mut commands);
-        self.keys(ui.ctx(), &mut commands);
-        self.dropped_files(ui.ctx(), &mut commands);
-        self.commands.extend(commands);
-        self.apply_commands();
-        self.poll_joint();
-        self.close_request(ui.ctx());
-        if self.worker.busy() > 0 {
-            ui.ctx()
-                .request_repaint_after(std::time::Duration::from_millis(50));
-        }
-        let ms = start.elapsed().as_secs_f32() * 1e3;
-        self.ui.frame_ms = if self.ui.frame_ms == 0.0 {
-            ms
-        } else {
-            0.9 * self.ui.frame_ms + 0.1 * ms
-        };
-    }
-
-    /// Shows the scans or the before/after views.
-    pub fn set_tab(&mut self, tab: CentralTab) {
-        self.ui.tab = tab;
-    }
-
-    /// Smoothed CPU time of a frame (ms), as shown in the status bar.
-    pub fn frame_ms(&self) -> f32 {
-        self.ui.frame_ms
-    }
-
-    fn panels_ui(&mut self, ui: &mut egui::Ui, commands: &mut Vec<Command>) {
+        self.apply_queued();
+        let mut sink = CommandSink::default();
         let recent = self
             .config
             .as_ref()
             .map(|c| c.config.recent_captures.clone())
             .unwrap_or_default();
-        let busy = self.worker.busy();
-        let frame_ms = self.show_frame_time.then_some(self.ui.frame_ms);
-        let (state, ui_state) = (&self.state, &mut self.ui);
-        egui::Panel::top("menu").show(ui, |ui| export::menu_bar_ui(ui, state, ui_state, commands));
-        egui::Panel::bottom("status")
-            .show(ui, |ui| export::status_bar_ui(ui, state, busy, frame_ms));
-        egui::Panel::left("captures")
-            .resizable(true)
-            .default_size(260.0)
-            .size_range(220.0..=360.0)
-            .show(ui, |ui| {
-                egui::ScrollArea::vertical().id_salt("left").show(ui, |ui| {
-                    captures_panel::captures_ui(ui, state, ui_state, &recent, commands);
-                    ui.separator();
-                    rough_panel::rough_ui(ui, state, ui_state, commands);
-                    ui.separator();
-                    export::session_ui(ui, ui_state, commands);
-                });
-            });
-        egui::Panel::right("results")
-            .resizable(true)
-            .default_size(350.0)
-            .size_range(300.0..=420.0)
-            .show(ui, |ui| {
-                egui::ScrollArea::vertical()
-                    .id_salt("right")
-                    .show(ui, |ui| {
-                        if joint_panel::has_joint(state) {
-                            joint_panel::joint_ui(ui, state, commands);
-                            ui.separator();
-                        }
-                        assignment_panel::assignment_ui(ui, state, commands);
-                        ui.separator();
-                        result_panel::result_ui(ui, state, ui_state, commands);
-                        ui.separator();
-                        export::export_ui(ui, state, ui_state, commands);
-                    });
-            });
-        egui::CentralPanel::default().show(ui, |ui| {
-            ui.horizontal(|ui| {
-                ui.selectable_value(&mut ui_state.tab, CentralTab::Scans, "Scans");
-                ui.selectable_value(&mut ui_state.tab, CentralTab::Judge, "Before / after");
-            });
-            ui.separator();
-            match ui_state.tab {
-                CentralTab::Scans => {
-                    segment_panel::segment_ui(ui, state, commands);
-                    scan_view::scans_ui(ui, state, ui_state, commands);
-                }
-                CentralTab::Judge => judge_panel::judge_ui(ui, state, ui_state),
-            }
-        });
-        export::quit_dialog_ui(ui.ctx(), state, ui_state, commands);
+        let cx = ViewContext {
+            state: &self.model.state,
+            busy: self.model.busy() + self.jobs.busy(),
+            recent: &recent,
+            dark: self.dark,
+            frame_ms: self.show_frame_time.then_some(self.frame_ms),
+        };
+        self.panels.ui(ui, &cx, &mut sink);
+        keys(ui.ctx(), &mut sink);
+        dropped_files(ui.ctx(), &mut sink);
+        let commands = sink.take();
+        changed |= !commands.is_empty();
+        self.apply(commands);
+        self.close_request(ui.ctx());
+        if changed {
+            // What the commands and replies changed is drawn in the next frame.
+            ui.ctx().request_repaint();
+        }
+        let ms = start.elapsed().as_secs_f32() * 1e3;
+        self.frame_ms = if self.frame_ms == 0.0 {
+            ms
+        } else {
+            0.9 * self.frame_ms + 0.1 * ms
+        };
     }
 
-    /// Keys 1–5 give the selected segment a role, 0 / Delete clear its
-    /// roles, Escape deselects, F5 or Ctrl+Enter solves.
-    fn keys(&self, ctx: &egui::Context, commands: &mut Vec<Command>) {
-        if ctx.text_edit_focused() {
+    fn apply(&mut self, commands: Vec<Command>) {
+        if commands.is_empty() {
             return;
         }
-        let keys = [
-            egui::Key::Num1,
-            egui::Key::Num2,
-            egui::Key::Num3,
-            egui::Key::Num4,
-            egui::Key::Num5,
-        ];
-        ctx.input(|i| {
-            for (key, role) in keys.iter().zip(Role::ALL) {
-                if i.key_pressed(*key) {
-                    commands.push(Command::AssignRole(role));
+        let mut model = Vec::new();
+        for command in commands {
+            match command {
+                Command::Model(c) => {
+                    if let ModelCommand::LoadCapture(CaptureSource::Dir { dir }) = &c {
+                        if let Some(store) = &mut self.config {
+                            store.add_recent(dir);
+                        }
+                        self.save_config();
+                    }
+                    if let ModelCommand::SaveSession(path) | ModelCommand::LoadSession(path) = &c {
+                        self.remember_session(path.clone());
+                    }
+                    model.push(c);
                 }
+                Command::Ui(c) => self.apply_ui(c),
             }
-            if i.key_pressed(egui::Key::Num0) || i.key_pressed(egui::Key::Delete) {
-                commands.push(Command::ClearSelectedRoles);
-            }
-            if i.key_pressed(egui::Key::Escape) {
-                commands.push(Command::SelectSegment(None));
-            }
-            if i.key_pressed(egui::Key::F5)
-                || (i.modifiers.command && i.key_pressed(egui::Key::Enter))
-            {
-                commands.push(Command::Solve);
-            }
-        });
+        }
+        self.model.apply_all(model);
     }
 
-    /// Dropped directories open as captures; dropped scan files open their
-    /// directory; other files are read as a session or a rough pose.
-    fn dropped_files(&self, ctx: &egui::Context, commands: &mut Vec<Command>) {
-        let dropped: Vec<PathBuf> = ctx.input(|i| {
-            i.raw
-                .dropped_files
-                .iter()
-                .map(|f| f.path().to_path_buf())
-                .collect()
-        });
-        for path in dropped {
-            let stem = path
-                .file_stem()
-                .map(|s| s.to_string_lossy().to_lowercase())
-                .unwrap_or_default();
-            if path.is_dir() {
-                commands.push(Command::LoadCapture(CaptureSource::Dir { dir: path }));
-            } else if stem == "positioning" || stem == "acquisition" {
-                if let Some(dir) = path.parent() {
-                    commands.push(Command::LoadCapture(CaptureSource::Dir {
-                        dir: dir.to_path_buf(),
-                    }));
+    fn apply_ui(&mut self, command: UiCommand) {
+        match command {
+            UiCommand::Dialog(purpose) => self.jobs.run(
+                "a file dialog",
+                move |_| UiReply::Dialog {
+                    purpose,
+                    path: super::dialogs::pick(purpose),
+                },
+                move |_| UiReply::Dialog {
+                    purpose,
+                    path: None,
+                },
+            ),
+            UiCommand::Copy { text, what } => {
+                self.ctx.copy_text(text);
+                self.model
+                    .state
+                    .info(format!("{what} copied to the clipboard"));
+            }
+            UiCommand::SetDark(dark) => {
+                self.dark = dark;
+                self.apply_theme();
+                if let Some(c) = &mut self.config {
+                    c.config.dark = Some(dark);
                 }
-            } else if stem.contains("session") {
-                commands.push(Command::LoadSession(path));
-            } else {
-                commands.push(Command::LoadRoughFile(path));
+                self.save_config();
+            }
+            UiCommand::QuitAnyway => {
+                self.panels.quit.confirmed = true;
+                self.panels.quit.open = false;
+                self.ctx.send_viewport_cmd(egui::ViewportCommand::Close);
+            }
+            UiCommand::CancelQuit => self.panels.quit.open = false,
+        }
+    }
+
+    fn handle(&mut self, reply: UiReply) {
+        match reply {
+            UiReply::Dialog { purpose, path } => match path {
+                Some(path) => {
+                    if let Some(c) = self.panels.dialog_answered(purpose, path) {
+                        self.push(c);
+                    }
+                }
+                None => self
+                    .model
+                    .state
+                    .info("no file chosen (you can type the path instead)"),
+            },
+            UiReply::ConfigWritten { path, result } => {
+                if let Err(e) = result {
+                    let text = format!(
+                        "the GUI's settings were not saved to {}: {e}",
+                        path.display()
+                    );
+                    self.model.state.error(text.clone());
+                    self.ui_errors.push(text);
+                }
             }
         }
     }
 
-    /// Refuses to close while a result is unsaved, until the operator decides.
+    fn remember_session(&mut self, path: PathBuf) {
+        if let Some(c) = &mut self.config {
+            c.config.last_session = Some(path);
+        }
+        self.save_config();
+    }
+
+    /// Writes the GUI's settings file in the background (writes of the
+    /// same file are serialised by the core's atomic write).
+    fn save_config(&mut self) {
+        let Some((path, text)) = self.config.as_ref().map(|c| c.to_write()) else {
+            return;
+        };
+        let p = path.clone();
+        self.jobs.run(
+            "saving the GUI's settings",
+            move |_| UiReply::ConfigWritten {
+                result: ConfigStore::write(&path, &text).map_err(|e| e.to_string()),
+                path,
+            },
+            move |error| UiReply::ConfigWritten {
+                path: p.clone(),
+                result: Err(error),
+            },
+        );
+    }
+
+    /// On quit: the session goes to the autosave file, which is reopened
+    /// next time. The window is closing, so failures go to stderr.
+    pub fn autosave(&mut self) {
+        let session = self.model.to_session();
+        let Some(store) = &mut self.config else {
+            return;
+        };
+        let path = store.autosave_path();
+        let written = std::fs::create_dir_all(&store.dir)
+            .map_err(|e| format!("{}: {e}", store.dir.display()))
+            .and_then(|()| write_session(&path, &session).map_err(|e| e.to_string()));
+        match written {
+            Ok(()) => {
+                store.config.last_session = Some(path);
+                let (config_path, text) = store.to_write();
+                if let Err(e) = ConfigStore::write(&config_path, &text) {
+                    eprintln!("dual-lidar-calib: settings not saved: {e}");
+                }
+            }
+            Err(e) => eprintln!("dual-lidar-calib: session not autosaved: {e}"),
+        }
+    }
+
+    /// Refuses to close while a result is unexported, until the operator decides.
     fn close_request(&mut self, ctx: &egui::Context) {
         if ctx.input(|i| i.viewport().close_requested())
-            && self.state.unsaved_result
-            && !self.ui.quit_confirmed
+            && self.model.state.unsaved_result
+            && !self.panels.quit.confirmed
         {
             ctx.send_viewport_cmd(egui::ViewportCommand::CancelClose);
-            self.ui.quit_dialog = true;
+            self.panels.quit.open = true;
+            ctx.request_repaint();
+        }
+    }
+}
+
+/// Keys 1–5 give the selected segment a role, 0 / Delete clear its roles,
+/// Escape deselects, F5 or Ctrl+Enter solves, F6 or Ctrl+Shift+Enter solves all.
+fn keys(ctx: &egui::Context, out: &mut CommandSink) {
+    if ctx.text_edit_focused() {
+        return;
+    }
+    let keys = [
+        egui::Key::Num1,
+        egui::Key::Num2,
+        egui::Key::Num3,
+        egui::Key::Num4,
+        egui::Key::Num5,
+    ];
+    ctx.input(|i| {
+        for (key, role) in keys.iter().zip(Role::ALL) {
+            if i.key_pressed(*key) {
+                out.push(ModelCommand::AssignRole(role));
+            }
+        }
+        if i.key_pressed(egui::Key::Num0) || i.key_pressed(egui::Key::Delete) {
+            out.push(ModelCommand::ClearSelectedRoles);
+        }
+        if i.key_pressed(egui::Key::Escape) {
+            out.push(ModelCommand::SelectSegment(None));
+        }
+        let enter = i.modifiers.command && i.key_pressed(egui::Key::Enter);
+        if i.key_pressed(egui::Key::F6) || (enter && i.modifiers.shift) {
+            out.push(ModelCommand::SolveAll);
+        } else if i.key_pressed(egui::Key::F5) || enter {
+            out.push(ModelCommand::Solve);
+        }
+    });
+}
+
+/// Dropped directories open as captures; dropped scan files open their
+/// directory; other files are read as a session or a rough pose.
+fn dropped_files(ctx: &egui::Context, out: &mut CommandSink) {
+    let dropped: Vec<PathBuf> = ctx.input(|i| {
+        i.raw
+            .dropped_files
+            .iter()
+            .map(|f| f.path().to_path_buf())
+            .collect()
+    });
+    for path in dropped {
+        let stem = path
+            .file_stem()
+            .map(|s| s.to_string_lossy().to_lowercase())
+            .unwrap_or_default();
+        if path.is_dir() {
+            out.push(ModelCommand::LoadCapture(CaptureSource::Dir { dir: path }));
+        } else if stem == "positioning" || stem == "acquisition" {
+            if let Some(dir) = path.parent() {
+                out.push(ModelCommand::LoadCapture(CaptureSource::Dir {
+                    dir: dir.to_path_buf(),
+                }));
+            }
+        } else if stem.contains("session") {
+            out.push(ModelCommand::LoadSession(path));
+        } else {
+            out.push(ModelCommand::LoadRoughFile(path));
         }
     }
 }

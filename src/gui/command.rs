@@ -1,11 +1,16 @@
-//! Everything a panel can ask the app to do. Panels push commands while
-//! drawing; the app applies them after the frame is drawn.
+//! Everything a panel can ask for. Panels push commands into a
+//! [`CommandSink`] while drawing; the app applies them after the frame is
+//! drawn and asks for one more frame so their effect is seen at once.
+//!
+//! [`ModelCommand`]s change the model (captures, assignment, solves, files);
+//! [`UiCommand`]s change only what the window shows (dialogs, theme, quit).
 
 use std::path::PathBuf;
 
 use crate::assign::{Role, RoleWindow};
 use crate::geometry::Pose;
 use crate::io::session::{CaptureSource, SessionZ};
+use crate::refine::RefineMode;
 use crate::scan::SensorRole;
 use crate::segment::SegmentParams;
 
@@ -24,11 +29,9 @@ pub enum DialogPurpose {
     ExportResult,
 }
 
-/// A request to the app.
+/// A change to the model.
 #[derive(Debug, Clone, PartialEq)]
-pub enum Command {
-    /// Ask for a path with the system dialog (the typed field is the alternative).
-    Dialog(DialogPurpose),
+pub enum ModelCommand {
     /// Load a capture (directory or scan-file pair).
     LoadCapture(CaptureSource),
     RemoveCapture(CaptureId),
@@ -62,16 +65,67 @@ pub enum Command {
     /// Use a capture in the joint solve and the export, or leave it out.
     SetUseInSolve(CaptureId, bool),
     /// The joint refinement's mode (level or 6-DoF).
-    SetRefineMode(crate::refine::RefineMode),
+    SetRefineMode(RefineMode),
     /// Estimate each lidar's range offset in the joint solve.
     SetEstimateRangeOffsets(bool),
+    /// Write the result file of the current joint solve.
     ExportResult(PathBuf),
-    CopyMatrix,
-    CopyPose,
     SaveSession(PathBuf),
     LoadSession(PathBuf),
+}
+
+/// A change to what the window shows.
+#[derive(Debug, Clone, PartialEq)]
+pub enum UiCommand {
+    /// Ask for a path with the system dialog (the typed field is the alternative).
+    Dialog(DialogPurpose),
+    /// Put text on the clipboard; `what` names it in the confirmation.
+    Copy {
+        text: String,
+        what: &'static str,
+    },
     SetDark(bool),
-    /// The operator confirmed quitting with unsaved results.
+    /// The operator confirmed quitting with an unexported result.
     QuitAnyway,
     CancelQuit,
+}
+
+/// Either kind of request.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Command {
+    Model(ModelCommand),
+    Ui(UiCommand),
+}
+
+impl From<ModelCommand> for Command {
+    fn from(c: ModelCommand) -> Self {
+        Command::Model(c)
+    }
+}
+
+impl From<UiCommand> for Command {
+    fn from(c: UiCommand) -> Self {
+        Command::Ui(c)
+    }
+}
+
+/// Where panels put their requests while drawing.
+#[derive(Debug, Default)]
+pub struct CommandSink {
+    commands: Vec<Command>,
+}
+
+impl CommandSink {
+    pub fn push(&mut self, command: impl Into<Command>) {
+        self.commands.push(command.into());
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.commands.is_empty()
+    }
+
+    /// Everything pushed so far, in order.
+    pub fn take(&mut self) -> Vec<Command> {
+        std::mem::take(&mut self.commands)
+    }
 }

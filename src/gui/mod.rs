@@ -1,33 +1,27 @@
 //! The desktop GUI (eframe/egui), behind the `gui` feature. It adds no
 //! numerics: every number it shows comes from the core. Panels draw from
-//! the model and push `Command`s; the app applies them after drawing, and
-//! all file work, segmentation and solving run on worker threads.
+//! the model and push commands; the app applies them after drawing, and
+//! all file work, segmentation and solving run on worker threads. See
+//! ARCHITECTURE.md for the module table and the flow of a command.
 
 mod app;
-mod apply;
-mod apply_files;
-mod assignment_panel;
-mod captures_panel;
 pub mod command;
 pub mod config;
 mod dialogs;
-mod export;
-mod joint;
-mod joint_panel;
-mod judge_panel;
+pub mod format;
+pub mod jobs;
+pub mod model;
+mod panels;
 mod plot;
-mod replies;
-mod result_panel;
-mod rough_panel;
-mod scan_items;
-mod scan_view;
-mod segment_panel;
-pub mod state;
+mod widgets;
 pub mod worker;
 
-pub use app::{AppOptions, CalibApp, CentralTab, JudgeMode};
-pub use command::{CaptureId, Command};
-pub use export::{clipboard_matrix, clipboard_pose, final_pose};
+pub use app::{AppOptions, CalibApp, UiReply};
+pub use command::{CaptureId, Command, ModelCommand, UiCommand};
+pub use panels::{
+    clipboard_matrix, clipboard_pose, CentralTab, JudgeMode, ESTIMATE_OFFSETS_LABEL, EXPORT_LABEL,
+    LEVEL_LABEL, RESULT_HEADING, SIXDOF_LABEL, TOTAL_SIGMA_LABEL,
+};
 
 /// Opens the GUI window and runs until it is closed.
 pub fn run(options: AppOptions) -> anyhow::Result<()> {
@@ -35,7 +29,7 @@ pub fn run(options: AppOptions) -> anyhow::Result<()> {
         viewport: egui::ViewportBuilder::default()
             .with_title("dual-lidar-calib")
             .with_inner_size([1280.0, 800.0])
-            .with_min_inner_size([960.0, 600.0])
+            .with_min_inner_size([1024.0, 700.0])
             .with_drag_and_drop(true),
         ..Default::default()
     };

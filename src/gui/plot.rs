@@ -74,15 +74,6 @@ pub fn outline<'a>(name: impl Into<String>, points: Vec<[f64; 2]>, color: Color3
         .fill_color(color.gamma_multiply(0.12))
 }
 
-/// `value` with `decimals` decimals and a unit.
-pub fn fmt(value: f64, decimals: usize, unit: &str) -> String {
-    if value.is_finite() {
-        format!("{value:.decimals$} {unit}")
-    } else {
-        format!("– {unit}")
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;

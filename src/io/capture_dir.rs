@@ -31,6 +31,15 @@ pub const ASSIGNMENT_FILE: &str = "assignment.json";
 /// Reads both scans (JSON or CSV) and the optional assignment of a capture
 /// directory, and checks that the scans are not swapped.
 pub fn load_capture_dir(dir: &Path) -> Result<LoadedCapture> {
+    load_capture_dir_reporting(dir, &mut |_| {})
+}
+
+/// [`load_capture_dir`], calling `reading` with each file before it is read
+/// (for progress in a front end).
+pub fn load_capture_dir_reporting(
+    dir: &Path,
+    reading: &mut dyn FnMut(&Path),
+) -> Result<LoadedCapture> {
     match std::fs::metadata(dir) {
         Ok(meta) if meta.is_dir() => {}
         Ok(_) => {
@@ -44,10 +53,11 @@ pub fn load_capture_dir(dir: &Path) -> Result<LoadedCapture> {
         }
         Err(e) => return Err(Error::io(dir, e)),
     }
-    let positioning = load_role(dir, SensorRole::Positioning)?;
-    let acquisition = load_role(dir, SensorRole::Acquisition)?;
+    let positioning = load_role(dir, SensorRole::Positioning, reading)?;
+    let acquisition = load_role(dir, SensorRole::Acquisition, reading)?;
     let assignment_path = dir.join(ASSIGNMENT_FILE);
     let assignment = if assignment_path.exists() {
+        reading(&assignment_path);
         Some(super::assignment_file::read_assignment(&assignment_path)?)
     } else {
         None
@@ -63,7 +73,7 @@ pub fn load_capture_dir(dir: &Path) -> Result<LoadedCapture> {
 }
 
 /// Finds `<role>.json` or `<role>.csv` in `dir` and reads it.
-fn load_role(dir: &Path, role: SensorRole) -> Result<Scan> {
+fn load_role(dir: &Path, role: SensorRole, reading: &mut dyn FnMut(&Path)) -> Result<Scan> {
     let json_path = dir.join(format!("{role}.json"));
     let csv_path = dir.join(format!("{role}.csv"));
     let path = match (json_path.exists(), csv_path.exists()) {
@@ -82,6 +92,7 @@ fn load_role(dir: &Path, role: SensorRole) -> Result<Scan> {
             ))
         }
     };
+    reading(&path);
     let scan = read_scan_file(&path)?;
     if let Some(sensor) = scan.sensor {
         if sensor != role {

@@ -18,7 +18,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::assign::DraftAssignment;
 use crate::geometry::Pose;
-use crate::io::capture_dir::{load_capture_dir, read_scan_file, LoadedCapture};
+use crate::io::capture_dir::{read_scan_file, LoadedCapture};
 use crate::refine::RefineMode;
 use crate::scan::{Capture, Scan, SensorRole};
 use crate::segment::SegmentParams;
@@ -71,13 +71,24 @@ impl CaptureSource {
 /// are refused as swapped when a file's `sensor` field names the other
 /// lidar; they have no assignment file.
 pub fn load_capture_source(source: &CaptureSource) -> Result<LoadedCapture> {
+    load_capture_source_reporting(source, &mut |_| {})
+}
+
+/// [`load_capture_source`], calling `reading` with each file before it is
+/// read: the one loader of the CLI and the GUI (which shows the progress).
+pub fn load_capture_source_reporting(
+    source: &CaptureSource,
+    reading: &mut dyn FnMut(&Path),
+) -> Result<LoadedCapture> {
     match source {
-        CaptureSource::Dir { dir } => load_capture_dir(dir),
+        CaptureSource::Dir { dir } => super::capture_dir::load_capture_dir_reporting(dir, reading),
         CaptureSource::Files {
             positioning,
             acquisition,
         } => {
+            reading(positioning);
             let p = read_role_file(positioning, SensorRole::Positioning)?;
+            reading(acquisition);
             let a = read_role_file(acquisition, SensorRole::Acquisition)?;
             Ok(LoadedCapture {
                 dir: positioning
@@ -120,6 +131,9 @@ pub struct SessionCapture {
     /// Left out of the joint solve and the export ("use in solve" off).
     #[serde(default)]
     pub excluded: bool,
+    /// The operator had solved it: solved again on restore.
+    #[serde(default)]
+    pub solved: bool,
 }
 
 /// The rough pose (`positioning_from_acquisition`, m and rad).

@@ -41,6 +41,7 @@ fn full_session() -> Session {
                 assignment: Some(draft),
                 forced_root: Some(1),
                 excluded: true,
+                solved: true,
             },
             SessionCapture {
                 source: CaptureSource::Files {
@@ -50,6 +51,7 @@ fn full_session() -> Session {
                 assignment: None,
                 forced_root: None,
                 excluded: false,
+                solved: false,
             },
         ],
         rough: Some(SessionRough {

@@ -42,7 +42,7 @@ pub fn app<'a>(h: &'a Harness<'static, App>) -> &'a CalibApp {
     h.state().as_ref().expect("app created on the first frame")
 }
 
-pub fn push(h: &mut Harness<'static, App>, command: Command) {
+pub fn push(h: &mut Harness<'static, App>, command: impl Into<Command>) {
     h.state_mut().as_mut().expect("app").push(command);
 }
 

@@ -1,13 +1,26 @@
 //! Segmentation settings: h0 always in view, the rest folded. Every change
-//! re-segments all captures in the background (one job per capture at a time).
+//! re-segments all captures in the background (one job per capture at a
+//! time), also while a slider is dragged.
 
 use egui::Slider;
 
-use super::command::Command;
-use super::state::AppState;
+use super::ViewContext;
+use crate::gui::command::{CommandSink, ModelCommand};
 use crate::segment::{SegmentMethod, SegmentParams};
 
-pub fn segment_ui(ui: &mut egui::Ui, state: &AppState, commands: &mut Vec<Command>) {
+/// The h0 slider's label (its value re-segments while it is dragged).
+pub const H0_LABEL: &str = "h0";
+
+pub struct SegmentPanel;
+
+impl SegmentPanel {
+    pub fn ui(&mut self, ui: &mut egui::Ui, cx: &ViewContext, out: &mut CommandSink) {
+        segment_ui(ui, cx, out);
+    }
+}
+
+fn segment_ui(ui: &mut egui::Ui, cx: &ViewContext, out: &mut CommandSink) {
+    let state = cx.state;
     let old = state.settings.segment;
     let mut p = old;
     ui.spacing_mut().slider_width = 110.0;
@@ -24,7 +37,7 @@ pub fn segment_ui(ui: &mut egui::Ui, state: &AppState, commands: &mut Vec<Comman
         let r = ui.add(
             Slider::new(&mut h0_mm, 2.0..=150.0)
                 .logarithmic(true)
-                .text("h0")
+                .text(H0_LABEL)
                 .suffix(" mm"),
         );
         if r.changed() {
@@ -38,7 +51,7 @@ pub fn segment_ui(ui: &mut egui::Ui, state: &AppState, commands: &mut Vec<Comman
         {
             p.min_points = min as usize;
         }
-        let busy = state.captures.iter().any(|c| c.analysing);
+        let busy = state.captures.iter().any(|c| c.analysis_job.running);
         if busy {
             ui.spinner();
         }
@@ -91,6 +104,6 @@ pub fn segment_ui(ui: &mut egui::Ui, state: &AppState, commands: &mut Vec<Comman
                 });
         });
     if p != old {
-        commands.push(Command::SetSegmentParams(p));
+        out.push(ModelCommand::SetSegmentParams(p));
     }
 }

@@ -1,37 +1,64 @@
 //! Each lidar's averaged scan in its own frame (top view, metres, equal
 //! axes): points by segment, fitted lines, labels, the sensor origin and
 //! its field of view, role windows whose edges can be dragged. Hovering a
-//! segment highlights it and shows its fit; clicking selects it.
+//! segment highlights it and shows its fit; clicking selects it. Side by
+//! side when there is room, one above the other in a narrow window.
 
 use egui::RichText;
 use egui_plot::{Legend, Plot, PlotPoint};
 use nalgebra::Point2;
 
-use super::app::UiState;
-use super::command::Command;
 use super::scan_items::{fov_items, points_items, segment_items, window_items};
-use super::state::{AppState, CaptureEntry};
+use super::ViewContext;
 use crate::assign::{bearing_of, distance_to_ray_m, nearest_segment, Role, RoleWindow};
+use crate::gui::command::{CommandSink, ModelCommand};
+use crate::gui::model::CaptureEntry;
 use crate::pipeline::SensorView;
 use crate::scan::SensorRole;
 
 /// Pointer reach for picking a segment or a window edge (points).
 const PICK_PX: f64 = 8.0;
 
-/// Both scan views of the shown capture, side by side.
-pub fn scans_ui(
-    ui: &mut egui::Ui,
-    state: &AppState,
-    ui_state: &mut UiState,
-    commands: &mut Vec<Command>,
-) {
+/// Narrower than this per view, the two views stack.
+const MIN_SIDE_BY_SIDE: f32 = 300.0;
+
+/// The scan views' own state.
+#[derive(Debug)]
+pub struct ScansPanel {
+    /// A window edge being dragged: role, which edge (0 min, 1 max).
+    dragging: Option<(Role, usize)>,
+    /// Views start zoomed on the assigned faces (else the whole scan).
+    pub zoom_target: bool,
+    /// Reset the views' bounds on the next frame.
+    reset: bool,
+}
+
+impl Default for ScansPanel {
+    fn default() -> Self {
+        ScansPanel {
+            dragging: None,
+            zoom_target: true,
+            reset: false,
+        }
+    }
+}
+
+impl ScansPanel {
+    pub fn ui(&mut self, ui: &mut egui::Ui, cx: &ViewContext, out: &mut CommandSink) {
+        scans_ui(ui, cx, self, out);
+    }
+}
+
+/// Both scan views of the shown capture.
+fn scans_ui(ui: &mut egui::Ui, cx: &ViewContext, panel: &mut ScansPanel, out: &mut CommandSink) {
+    let state = cx.state;
     let Some(c) = state.shown() else {
         ui.centered_and_justified(|ui| {
             ui.label("Open a capture directory (left panel, drag and drop, or the command line) to see its scans.");
         });
         return;
     };
-    if let Some(e) = &c.load_error {
+    if let Some(e) = c.load_error() {
         ui.colored_label(
             ui.visuals().error_fg_color,
             format!("{}: could not be loaded", c.name),
@@ -39,49 +66,69 @@ pub fn scans_ui(
         ui.label(RichText::new(e).color(ui.visuals().error_fg_color));
         return;
     }
-    let Some(views) = c.views.clone() else {
+    let Some(views) = c.views().cloned() else {
         ui.horizontal(|ui| {
             ui.spinner();
-            ui.label(c.progress.clone().unwrap_or_else(|| "loading".into()));
+            ui.label(match &c.load {
+                crate::gui::model::LoadState::Loading(p) => p.clone(),
+                _ => "segmenting".into(),
+            });
         });
         return;
     };
     ui.horizontal(|ui| {
-        let help = "drag: pan, wheel: zoom, drag a window edge to move it, hover a segment for its fit, click to select";
-        if ui.checkbox(&mut ui_state.zoom_target, "zoom to the target").on_hover_text(help).changed() {
-            ui_state.reset_scan_views = true;
+        let help = "drag: pan, Ctrl+wheel: zoom, double-click: reset, drag a window edge to move it, hover a segment for its fit, click to select";
+        if ui.checkbox(&mut panel.zoom_target, "zoom to the target").on_hover_text(help).changed() {
+            panel.reset = true;
         }
         if ui.button("Reset views").on_hover_text(help).clicked() {
-            ui_state.reset_scan_views = true;
+            panel.reset = true;
         }
     });
-    let reset = std::mem::take(&mut ui_state.reset_scan_views);
-    let height = (ui.available_height() - 40.0).max(200.0);
+    let reset = std::mem::take(&mut panel.reset);
     let gap = ui.spacing().item_spacing.x;
-    let width = ((ui.available_width() - gap) / 2.0).max(150.0);
-    ui.horizontal_top(|ui| {
-        for sensor in [SensorRole::Positioning, SensorRole::Acquisition] {
-            ui.allocate_ui_with_layout(
-                egui::vec2(width, height + 30.0),
-                egui::Layout::top_down(egui::Align::Min),
-                |ui| {
-                    ui.set_width(width);
-                    let size = [width, height];
-                    scan_plot_ui(
-                        ui,
-                        c,
-                        views.get(sensor),
-                        sensor,
-                        state.dark,
-                        ui_state,
-                        commands,
-                        size,
-                        reset,
-                    );
-                },
-            );
-        }
-    });
+    let avail = ui.available_size();
+    let side_by_side = (avail.x - gap) / 2.0 >= MIN_SIDE_BY_SIDE;
+    let title = 34.0;
+    let (width, height) = if side_by_side {
+        ((avail.x - gap) / 2.0, (avail.y - title).max(160.0))
+    } else {
+        (
+            avail.x.max(150.0),
+            ((avail.y - gap) / 2.0 - title).max(140.0),
+        )
+    };
+    let zoom = panel.zoom_target;
+    let mut one = |ui: &mut egui::Ui, sensor: SensorRole| {
+        ui.allocate_ui_with_layout(
+            egui::vec2(width, height + title),
+            egui::Layout::top_down(egui::Align::Min),
+            |ui| {
+                ui.set_width(width);
+                scan_plot_ui(
+                    ui,
+                    c,
+                    views.get(sensor),
+                    sensor,
+                    cx.dark,
+                    &mut panel.dragging,
+                    out,
+                    [width, height],
+                    reset,
+                    zoom,
+                );
+            },
+        );
+    };
+    if side_by_side {
+        ui.horizontal_top(|ui| {
+            one(ui, SensorRole::Positioning);
+            one(ui, SensorRole::Acquisition);
+        });
+    } else {
+        one(ui, SensorRole::Positioning);
+        one(ui, SensorRole::Acquisition);
+    }
 }
 
 /// The pointer's state over one view, remembered between frames so a press
@@ -99,10 +146,11 @@ fn scan_plot_ui(
     view: &SensorView,
     sensor: SensorRole,
     dark: bool,
-    ui_state: &mut UiState,
-    commands: &mut Vec<Command>,
+    dragging_edge: &mut Option<(Role, usize)>,
+    out: &mut CommandSink,
     [width, height]: [f32; 2],
     reset: bool,
+    zoom: bool,
 ) {
     let title = match sensor {
         SensorRole::Positioning => "Positioning lidar P (level)",
@@ -118,9 +166,7 @@ fn scan_plot_ui(
     });
     let plot_id = egui::Id::unique(("scan_plot", sensor));
     let previous: Hover = ui.data(|d| d.get_temp(plot_id)).unwrap_or_default();
-    let dragging = ui_state
-        .dragging
-        .filter(|_| ui.input(|i| i.pointer.primary_down()));
+    let dragging = dragging_edge.filter(|_| ui.input(|i| i.pointer.primary_down()));
     let windows: Vec<(Role, RoleWindow)> = Role::ALL
         .into_iter()
         .filter_map(|r| c.draft.get(r).map(|w| (r, w)))
@@ -139,8 +185,9 @@ fn scan_plot_ui(
         .y_axis_label("y (m)")
         .legend(Legend::default().position(egui_plot::Corner::LeftTop))
         .allow_drag(previous.edge.is_none() && dragging.is_none())
+        .allow_scroll(false)
         .allow_double_click_reset(true);
-    if ui_state.zoom_target {
+    if zoom {
         // The assigned faces and the sensor, with a margin.
         let (mut lo, mut hi) = ([0.0f64, 0.0], [0.0f64, 0.0]);
         for (_, w) in &windows {
@@ -191,9 +238,9 @@ fn scan_plot_ui(
     });
     let r = &response.response;
     if r.drag_started() {
-        ui_state.dragging = previous.edge.or(hover.edge);
+        *dragging_edge = previous.edge.or(hover.edge);
     }
-    if let (Some((role, edge)), Some(q)) = (ui_state.dragging, query) {
+    if let (Some((role, edge)), Some(q)) = (*dragging_edge, query) {
         if r.dragged() {
             if let Some(rw) = c.draft.get(role) {
                 let mut rw = rw;
@@ -204,18 +251,20 @@ fn scan_plot_ui(
                     rw.window.max_rad = b;
                 }
                 if rw.window.min_rad < rw.window.max_rad && c.draft.get(role) != Some(rw) {
-                    commands.push(Command::SetWindow(role, rw));
+                    out.push(ModelCommand::SetWindow(role, rw));
                 }
             }
         }
     }
     if r.drag_stopped() {
-        ui_state.dragging = None;
+        *dragging_edge = None;
     }
     if r.clicked() {
-        commands.push(Command::SelectSegment(hover.segment.map(|id| (sensor, id))));
+        out.push(ModelCommand::SelectSegment(
+            hover.segment.map(|id| (sensor, id)),
+        ));
     }
-    if hover.edge.is_some() || ui_state.dragging.is_some() {
+    if hover.edge.is_some() || dragging_edge.is_some() {
         ui.ctx().set_cursor_icon(egui::CursorIcon::ResizeHorizontal);
     }
     if let Some(id) = hover.segment {
@@ -251,7 +300,7 @@ pub fn segment_screen_pos(
     let plot_id = egui::Id::unique(("scan_plot", sensor));
     let transform: egui_plot::PlotTransform =
         ctx.data(|d| d.get_temp(plot_id.with("transform")))?;
-    let view = c.views.as_ref()?.get(sensor).clone();
+    let view = c.views()?.get(sensor).clone();
     let s = view.segments.iter().find(|s| s.id == id)?;
     let p = view.points.get((s.first + s.last) / 2)?.xy;
     Some(transform.position_from_point(&PlotPoint::new(p.x, p.y)))

@@ -1,13 +1,27 @@
 //! Giving segments their roles: the legend, the selected segment, role
-//! buttons (keys 1–5), bearing windows in degrees, and the checks' verdict.
+//! buttons (keys 1–5), bearing windows in degrees, and the verdict: the
+//! geometric checks and the solver's own (it solves in the background, so
+//! a refusal is known, in its words, before Solve is pressed).
 
 use egui::{DragValue, RichText};
 
-use super::command::Command;
-use super::plot::role_color;
-use super::state::{AppState, AssignmentOrigin, CaptureEntry};
+use super::ViewContext;
 use crate::assign::Role;
+use crate::gui::command::{CommandSink, ModelCommand};
+use crate::gui::model::{AppState, AssignmentOrigin, CaptureEntry};
+use crate::gui::plot::role_color;
 use crate::scan::SensorRole;
+
+/// Shown when both the checks and the solver accept the assignment.
+pub const PLAUSIBLE_TEXT: &str = "OK: the checks and the solver accept this assignment";
+
+pub struct AssignmentPanel;
+
+impl AssignmentPanel {
+    pub fn ui(&mut self, ui: &mut egui::Ui, cx: &ViewContext, out: &mut CommandSink) {
+        assignment_ui(ui, cx.state, out);
+    }
+}
 
 pub fn role_description(role: Role) -> &'static str {
     match role {
@@ -38,20 +52,14 @@ pub fn legend_ui(ui: &mut egui::Ui) {
         });
 }
 
-pub fn assignment_ui(ui: &mut egui::Ui, state: &AppState, commands: &mut Vec<Command>) {
+fn assignment_ui(ui: &mut egui::Ui, state: &AppState, commands: &mut CommandSink) {
     ui.heading("Assignment");
     let Some(c) = state.shown() else {
         ui.weak("no capture shown");
         return;
     };
-    let origin = match c.origin {
-        AssignmentOrigin::None => "none yet",
-        AssignmentOrigin::Auto => "automatic suggestion",
-        AssignmentOrigin::File => "from assignment.json",
-        AssignmentOrigin::Manual => "edited by hand",
-    };
-    ui.label(format!("{}: {origin}", c.name));
-    if let Some(Err(e)) = &c.auto {
+    ui.label(format!("{}: {}", c.name, c.origin.words()));
+    if let Some(Err(e)) = c.auto() {
         ui.label(
             RichText::new(format!("no automatic suggestion: {e}"))
                 .color(ui.visuals().warn_fg_color),
@@ -63,9 +71,9 @@ pub fn assignment_ui(ui: &mut egui::Ui, state: &AppState, commands: &mut Vec<Com
         .show(ui, legend_ui);
     selected_ui(ui, c, commands);
     windows_ui(ui, c, commands);
-    issues_ui(ui, c);
-    ui.horizontal(|ui| {
-        let auto_ok = matches!(c.auto, Some(Ok(_)));
+    issues_ui(ui, state, c);
+    ui.horizontal_wrapped(|ui| {
+        let auto_ok = matches!(c.auto(), Some(Ok(_)));
         if ui
             .add_enabled(
                 auto_ok && c.origin != AssignmentOrigin::Auto,
@@ -73,13 +81,16 @@ pub fn assignment_ui(ui: &mut egui::Ui, state: &AppState, commands: &mut Vec<Com
             )
             .clicked()
         {
-            commands.push(Command::UseAutoAssignment);
+            commands.push(ModelCommand::UseAutoAssignment);
         }
-        let r = ui.add_enabled(c.can_solve(), egui::Button::new("Save assignment.json"));
+        let r = ui.add_enabled(
+            state.can_solve(c),
+            egui::Button::new("Save assignment.json"),
+        );
         if r.on_hover_text("write this assignment as the capture's assignment.json")
             .clicked()
         {
-            commands.push(Command::SaveAssignment);
+            commands.push(ModelCommand::SaveAssignment);
         }
     });
     if let Some(p) = &c.saved_assignment {
@@ -87,9 +98,9 @@ pub fn assignment_ui(ui: &mut egui::Ui, state: &AppState, commands: &mut Vec<Com
     }
 }
 
-fn selected_ui(ui: &mut egui::Ui, c: &CaptureEntry, commands: &mut Vec<Command>) {
+fn selected_ui(ui: &mut egui::Ui, c: &CaptureEntry, commands: &mut CommandSink) {
     let selected = c.selected_segment.and_then(|(sensor, id)| {
-        let view = c.views.as_ref()?.get(sensor).clone();
+        let view = c.views()?.get(sensor).clone();
         let s = view.segments.iter().find(|s| s.id == id).copied()?;
         Some((
             sensor,
@@ -132,19 +143,19 @@ fn selected_ui(ui: &mut egui::Ui, c: &CaptureEntry, commands: &mut Vec<Command>)
                 .on_hover_text(role_description(role))
                 .clicked()
             {
-                commands.push(Command::AssignRole(role));
+                commands.push(ModelCommand::AssignRole(role));
             }
         }
         if ui
             .add_enabled(selected.is_some(), egui::Button::new("Clear role"))
             .clicked()
         {
-            commands.push(Command::ClearSelectedRoles);
+            commands.push(ModelCommand::ClearSelectedRoles);
         }
     });
 }
 
-fn windows_ui(ui: &mut egui::Ui, c: &CaptureEntry, commands: &mut Vec<Command>) {
+fn windows_ui(ui: &mut egui::Ui, c: &CaptureEntry, commands: &mut CommandSink) {
     egui::Grid::new("windows_grid")
         .num_columns(5)
         .striped(true)
@@ -171,8 +182,7 @@ fn windows_ui(ui: &mut egui::Ui, c: &CaptureEntry, commands: &mut Vec<Command>) 
                                 .changed();
                         }
                         let points = c
-                            .views
-                            .as_ref()
+                            .views()
                             .map(|v| rw.window.select(&v.get(rw.sensor).points).len())
                             .unwrap_or(0);
                         let lidar = if rw.sensor == role.sensor() {
@@ -186,13 +196,13 @@ fn windows_ui(ui: &mut egui::Ui, c: &CaptureEntry, commands: &mut Vec<Command>) 
                             .on_hover_text(format!("clear {role}"))
                             .clicked()
                         {
-                            commands.push(Command::ClearRole(role));
+                            commands.push(ModelCommand::ClearRole(role));
                         }
                         if changed {
                             let mut new = rw;
                             new.window.min_rad = deg[0].to_radians();
                             new.window.max_rad = deg[1].to_radians();
-                            commands.push(Command::SetWindow(role, new));
+                            commands.push(ModelCommand::SetWindow(role, new));
                         }
                     }
                     None => {
@@ -207,15 +217,8 @@ fn windows_ui(ui: &mut egui::Ui, c: &CaptureEntry, commands: &mut Vec<Command>) 
         });
 }
 
-fn issues_ui(ui: &mut egui::Ui, c: &CaptureEntry) {
-    if c.views.is_none() {
-        return;
-    }
-    if c.issues.is_empty() {
-        ui.label(
-            RichText::new("OK: assignment looks plausible")
-                .color(egui::Color32::from_rgb(60, 170, 80)),
-        );
+fn issues_ui(ui: &mut egui::Ui, state: &AppState, c: &CaptureEntry) {
+    if c.views().is_none() {
         return;
     }
     for issue in &c.issues {
@@ -225,5 +228,30 @@ fn issues_ui(ui: &mut egui::Ui, c: &CaptureEntry) {
             ("check:", ui.visuals().warn_fg_color)
         };
         ui.label(RichText::new(format!("{mark} {issue}")).color(color));
+    }
+    if c.blocking_issue().is_some() || c.draft.complete().is_none() {
+        return;
+    }
+    if state.rough.is_none() {
+        ui.weak("give a rough pose: the solver checks the assignment then");
+        return;
+    }
+    match state.current_outcome(c).map(|o| &o.result) {
+        Some(Err(e)) => {
+            ui.label(
+                RichText::new(format!("blocking: solve refuses: {e}"))
+                    .color(ui.visuals().error_fg_color),
+            );
+        }
+        Some(Ok(_)) if c.issues.is_empty() => {
+            ui.label(RichText::new(PLAUSIBLE_TEXT).color(egui::Color32::from_rgb(60, 170, 80)));
+        }
+        Some(Ok(_)) => {}
+        None => {
+            ui.horizontal(|ui| {
+                ui.spinner();
+                ui.weak("checking with the solver…");
+            });
+        }
     }
 }

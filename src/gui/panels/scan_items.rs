@@ -4,9 +4,9 @@
 use egui::{Align2, Color32, RichText};
 use egui_plot::{LineStyle, MarkerShape, PlotPoint, PlotUi, Points, Text};
 
-use super::plot::{decimate, loose_color, polyline, role_color, segment_color};
-use super::state::CaptureEntry;
 use crate::assign::{Role, RoleWindow};
+use crate::gui::model::CaptureEntry;
+use crate::gui::plot::{decimate, loose_color, polyline, role_color, segment_color};
 use crate::pipeline::SensorView;
 use crate::scan::SensorRole;
 

@@ -1,0 +1,185 @@
+//! The panels: each a small type that owns its own UI state (typed text,
+//! toggles), draws from a read-only [`ViewContext`] and pushes commands
+//! into a [`CommandSink`]. `Panels::ui` lays them out: menu and status bar,
+//! inputs on the left, the result and the assignment on the right, scans or
+//! before/after in the centre. Every side panel is resizable and scrolls.
+
+mod assignment;
+mod captures;
+mod joint;
+mod judge;
+mod menu;
+mod placement;
+mod result;
+mod rough;
+mod scan_items;
+mod scans;
+mod segment;
+mod session;
+
+use std::path::PathBuf;
+
+pub use joint::{ESTIMATE_OFFSETS_LABEL, LEVEL_LABEL, SIXDOF_LABEL};
+pub use judge::JudgeMode;
+pub use result::{
+    clipboard_matrix, clipboard_pose, EXPORT_LABEL, RESULT_HEADING, TOTAL_SIGMA_LABEL,
+};
+pub use scans::segment_screen_pos;
+
+use super::command::{CommandSink, DialogPurpose, ModelCommand};
+use super::model::AppState;
+
+/// What panels read while drawing.
+pub struct ViewContext<'a> {
+    pub state: &'a AppState,
+    /// Background jobs running.
+    pub busy: usize,
+    pub recent: &'a [PathBuf],
+    pub dark: bool,
+    /// Shown in the status bar when set.
+    pub frame_ms: Option<f32>,
+}
+
+/// Which big view the centre shows.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum CentralTab {
+    Scans,
+    Judge,
+}
+
+/// Every panel with its own state.
+pub struct Panels {
+    pub tab: CentralTab,
+    pub menu: menu::MenuBar,
+    pub quit: menu::QuitDialog,
+    pub captures: captures::CapturesPanel,
+    pub rough: rough::RoughPanel,
+    pub session: session::SessionPanel,
+    pub segment: segment::SegmentPanel,
+    pub scans: scans::ScansPanel,
+    pub assignment: assignment::AssignmentPanel,
+    pub placement: placement::PlacementPanel,
+    pub joint: joint::JointPanel,
+    pub result: result::ResultPanel,
+    pub judge: judge::JudgePanel,
+}
+
+impl Default for Panels {
+    fn default() -> Self {
+        Panels {
+            tab: CentralTab::Scans,
+            menu: menu::MenuBar,
+            quit: menu::QuitDialog::default(),
+            captures: captures::CapturesPanel::default(),
+            rough: rough::RoughPanel::default(),
+            session: session::SessionPanel::default(),
+            segment: segment::SegmentPanel,
+            scans: scans::ScansPanel::default(),
+            assignment: assignment::AssignmentPanel,
+            placement: placement::PlacementPanel::default(),
+            joint: joint::JointPanel,
+            result: result::ResultPanel::default(),
+            judge: judge::JudgePanel::default(),
+        }
+    }
+}
+
+impl Panels {
+    /// Draws every panel.
+    pub fn ui(&mut self, ui: &mut egui::Ui, cx: &ViewContext, out: &mut CommandSink) {
+        self.rough.sync(cx.state);
+        self.placement.sync(cx.state);
+        self.result.sync(cx.state, ui.ctx());
+        self.session.sync(cx.state);
+        egui::Panel::top("menu").show(ui, |ui| self.menu.ui(ui, cx, out));
+        egui::Panel::bottom("status").show(ui, |ui| menu::status_bar(ui, cx));
+        egui::Panel::left("inputs")
+            .resizable(true)
+            .default_size(240.0)
+            .size_range(180.0..=480.0)
+            .show(ui, |ui| {
+                egui::ScrollArea::both().id_salt("left").show(ui, |ui| {
+                    self.captures.ui(ui, cx, out);
+                    ui.separator();
+                    self.rough.ui(ui, cx, out);
+                    ui.separator();
+                    self.session.ui(ui, out);
+                });
+            });
+        egui::Panel::right("results")
+            .resizable(true)
+            .default_size(340.0)
+            .size_range(240.0..=700.0)
+            .show(ui, |ui| {
+                egui::ScrollArea::both().id_salt("right").show(ui, |ui| {
+                    self.result.ui(ui, cx, out);
+                    ui.separator();
+                    self.assignment.ui(ui, cx, out);
+                    ui.separator();
+                    self.placement.ui(ui, cx, out);
+                    ui.separator();
+                    self.joint.ui(ui, cx, out);
+                });
+            });
+        egui::CentralPanel::default().show(ui, |ui| {
+            ui.horizontal(|ui| {
+                ui.selectable_value(&mut self.tab, CentralTab::Scans, "Scans");
+                ui.selectable_value(&mut self.tab, CentralTab::Judge, "Before / after");
+            });
+            ui.separator();
+            match self.tab {
+                CentralTab::Scans => {
+                    self.segment.ui(ui, cx, out);
+                    self.scans.ui(ui, cx, out);
+                }
+                CentralTab::Judge => self.judge.ui(ui, cx),
+            }
+        });
+        self.quit.ui(ui.ctx(), cx, &self.result, out);
+    }
+
+    /// Fills the typed field a file dialog answered for; the command to run.
+    pub fn dialog_answered(
+        &mut self,
+        purpose: DialogPurpose,
+        path: PathBuf,
+    ) -> Option<ModelCommand> {
+        use crate::io::session::CaptureSource;
+        let text = path.display().to_string();
+        match purpose {
+            DialogPurpose::CaptureDir => {
+                self.captures.capture_path = text;
+                Some(ModelCommand::LoadCapture(CaptureSource::Dir { dir: path }))
+            }
+            DialogPurpose::PositioningFile => {
+                self.captures.positioning_path = text;
+                None
+            }
+            DialogPurpose::AcquisitionFile => {
+                self.captures.acquisition_path = text;
+                None
+            }
+            DialogPurpose::RoughFile => {
+                self.rough.path = text;
+                Some(ModelCommand::LoadRoughFile(path))
+            }
+            DialogPurpose::OpenSession => {
+                self.session.path = text;
+                Some(ModelCommand::LoadSession(path))
+            }
+            DialogPurpose::SaveSession => {
+                self.session.path = text;
+                Some(ModelCommand::SaveSession(path))
+            }
+            DialogPurpose::ExportResult => {
+                self.result.export_path = text;
+                Some(ModelCommand::ExportResult(path))
+            }
+        }
+    }
+
+    /// The quit question is open.
+    pub fn quit_open(&self) -> bool {
+        self.quit.open
+    }
+}
