@@ -66,7 +66,7 @@ fn joint_refinement_matches_the_core_and_follows_the_use_in_solve_toggle() {
     assert!(h.query_by_label_contains("measured noise").is_some());
     assert!(h.query_by_label_contains("assumed level").is_some());
     // z is held in level mode: said in the result and in the details.
-    assert!(h.query_by_label_contains("held (±").is_some());
+    assert!(h.query_by_label_contains("held ±").is_some());
     assert!(h.query_by_label_contains("strongest correlation").is_some());
 
     // Leave placement 2 out: the refinement runs again over 1 and 3.

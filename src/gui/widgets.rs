@@ -107,3 +107,11 @@ mod tests {
         assert_eq!(parse_number(""), None);
     }
 }
+
+/// Content wider than the panel scrolls sideways instead of widening it.
+pub fn wide<R>(ui: &mut egui::Ui, id: &str, add: impl FnOnce(&mut egui::Ui) -> R) -> R {
+    egui::ScrollArea::horizontal()
+        .id_salt(id)
+        .show(ui, add)
+        .inner
+}

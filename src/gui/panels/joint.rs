@@ -10,6 +10,7 @@ use crate::gui::command::{CommandSink, ModelCommand};
 use crate::gui::format;
 use crate::gui::jobs::JointResult;
 use crate::gui::model::{AppState, CaptureStatus};
+use crate::gui::widgets::wide;
 use crate::refine::{direction_words, RefineMode, AXES};
 
 /// The mode choice's labels.
@@ -100,42 +101,43 @@ fn budget_ui(ui: &mut egui::Ui, j: &JointResult) {
     egui::CollapsingHeader::new(BUDGET_HEADING)
         .default_open(true)
         .show(ui, |ui| {
-            egui::Grid::new("joint_budget")
-                .num_columns(8)
-                .striped(true)
-                .spacing([10.0, 2.0])
-                .show(ui, |ui| {
-                    ui.strong("source");
-                    ui.strong("prior");
-                    for k in 0..6 {
-                        ui.strong(format::axis_label(k));
+            wide(ui, "joint_budget_scroll", |ui| budget_grid(ui, b));
+        });
+}
+
+fn budget_grid(ui: &mut egui::Ui, b: &crate::io::result_budget::BudgetRecord) {
+    egui::Grid::new("joint_budget")
+        .num_columns(8)
+        .striped(true)
+        .spacing([10.0, 2.0])
+        .show(ui, |ui| {
+            ui.strong("source");
+            ui.strong("prior");
+            for k in 0..6 {
+                ui.strong(format::axis_label(k));
+            }
+            ui.end_row();
+            let row = |ui: &mut egui::Ui, v: [f64; 6]| {
+                for (k, value) in v.iter().enumerate() {
+                    ui.monospace(format::value(k, *value));
+                }
+            };
+            for line in &b.sources {
+                ui.label(format!("{} ({})", line.source, line.gum_type));
+                ui.monospace(match line.prior_sigma {
+                    None => "–".to_string(),
+                    Some(p) if line.source.contains("angle") || line.source.contains("level") => {
+                        format::deg(p, 2)
                     }
-                    ui.end_row();
-                    let row = |ui: &mut egui::Ui, v: [f64; 6]| {
-                        for (k, value) in v.iter().enumerate() {
-                            ui.monospace(format::value(k, *value));
-                        }
-                    };
-                    for line in &b.sources {
-                        ui.label(format!("{} ({})", line.source, line.gum_type));
-                        ui.monospace(match line.prior_sigma {
-                            None => "–".to_string(),
-                            Some(p)
-                                if line.source.contains("angle")
-                                    || line.source.contains("level") =>
-                            {
-                                format::deg(p, 2)
-                            }
-                            Some(p) => format::mm(p, 1),
-                        });
-                        row(ui, line.contribution.to_array());
-                        ui.end_row();
-                    }
-                    ui.strong("total");
-                    ui.label("");
-                    row(ui, b.total.to_array());
-                    ui.end_row();
+                    Some(p) => format::mm(p, 1),
                 });
+                row(ui, line.contribution.to_array());
+                ui.end_row();
+            }
+            ui.strong("total");
+            ui.label("");
+            row(ui, b.total.to_array());
+            ui.end_row();
         });
 }
 
@@ -156,46 +158,48 @@ fn placements_ui(
         return;
     }
     ui.label("per placement: residual RMS of the P / A beams and f_cop against the refined faces");
-    egui::Grid::new("joint_placements")
-        .num_columns(5)
-        .striped(true)
-        .spacing([10.0, 3.0])
-        .show(ui, |ui| {
-            for (i, c) in rows {
-                let mut used = c.use_in_solve;
-                if ui
-                    .checkbox(&mut used, format!("use {}", c.name))
-                    .on_hover_text(format!(
-                        "placement {} in the joint solve and the export",
-                        i + 1
-                    ))
-                    .changed()
-                {
-                    out.push(ModelCommand::SetUseInSolve(c.id, used));
-                }
-                let diagnostics = joint.and_then(|j| {
-                    let k = state.joint_index(c.id)?;
-                    j.refinement.placements.get(k)
-                });
-                if !c.use_in_solve {
-                    ui.label(RichText::new("excluded").color(ui.visuals().warn_fg_color));
-                } else if let Some(d) = diagnostics {
-                    ui.monospace(format::mm(d.residual_rms_m[0], 2));
-                    ui.monospace(format::mm(d.residual_rms_m[1], 2));
-                    ui.monospace(format!("f_cop {}", format::mm(d.f_cop_m[3], 2)));
-                    if d.outlier {
-                        ui.label(
-                            RichText::new("OUTLIER")
-                                .strong()
-                                .color(ui.visuals().error_fg_color),
-                        );
+    wide(ui, "joint_placements_scroll", |ui| {
+        egui::Grid::new("joint_placements")
+            .num_columns(5)
+            .striped(true)
+            .spacing([10.0, 3.0])
+            .show(ui, |ui| {
+                for (i, c) in rows {
+                    let mut used = c.use_in_solve;
+                    if ui
+                        .checkbox(&mut used, format!("use {}", c.name))
+                        .on_hover_text(format!(
+                            "placement {} in the joint solve and the export",
+                            i + 1
+                        ))
+                        .changed()
+                    {
+                        out.push(ModelCommand::SetUseInSolve(c.id, used));
                     }
-                } else if state.settings.mode == RefineMode::Level || joint.is_some() {
-                    ui.label(RichText::new("left out").color(ui.visuals().warn_fg_color));
+                    let diagnostics = joint.and_then(|j| {
+                        let k = state.joint_index(c.id)?;
+                        j.refinement.placements.get(k)
+                    });
+                    if !c.use_in_solve {
+                        ui.label(RichText::new("excluded").color(ui.visuals().warn_fg_color));
+                    } else if let Some(d) = diagnostics {
+                        ui.monospace(format::mm(d.residual_rms_m[0], 2));
+                        ui.monospace(format::mm(d.residual_rms_m[1], 2));
+                        ui.monospace(format!("f_cop {}", format::mm(d.f_cop_m[3], 2)));
+                        if d.outlier {
+                            ui.label(
+                                RichText::new("OUTLIER")
+                                    .strong()
+                                    .color(ui.visuals().error_fg_color),
+                            );
+                        }
+                    } else if state.settings.mode == RefineMode::Level || joint.is_some() {
+                        ui.label(RichText::new("left out").color(ui.visuals().warn_fg_color));
+                    }
+                    ui.end_row();
                 }
-                ui.end_row();
-            }
-        });
+            });
+    });
 }
 
 fn notes_ui(ui: &mut egui::Ui, j: &JointResult) {

@@ -2,7 +2,8 @@
 //! toggles), draws from a read-only [`ViewContext`] and pushes commands
 //! into a [`CommandSink`]. `Panels::ui` lays them out: menu and status bar,
 //! inputs on the left, the result and the assignment on the right, scans or
-//! before/after in the centre. Every side panel is resizable and scrolls.
+//! before/after in the centre. Every side panel is resizable and scrolls
+//! vertically (text wraps); wide tables scroll sideways on their own.
 
 mod assignment;
 mod captures;
@@ -19,12 +20,14 @@ mod session;
 
 use std::path::PathBuf;
 
+pub use assignment::PLAUSIBLE_TEXT;
 pub use joint::{ESTIMATE_OFFSETS_LABEL, LEVEL_LABEL, SIXDOF_LABEL};
 pub use judge::JudgeMode;
 pub use result::{
     clipboard_matrix, clipboard_pose, EXPORT_LABEL, RESULT_HEADING, TOTAL_SIGMA_LABEL,
 };
 pub use scans::segment_screen_pos;
+pub use segment::H0_LABEL;
 
 use super::command::{CommandSink, DialogPurpose, ModelCommand};
 use super::model::AppState;
@@ -98,7 +101,7 @@ impl Panels {
             .default_size(240.0)
             .size_range(180.0..=480.0)
             .show(ui, |ui| {
-                egui::ScrollArea::both().id_salt("left").show(ui, |ui| {
+                egui::ScrollArea::vertical().id_salt("left").show(ui, |ui| {
                     self.captures.ui(ui, cx, out);
                     ui.separator();
                     self.rough.ui(ui, cx, out);
@@ -111,15 +114,17 @@ impl Panels {
             .default_size(340.0)
             .size_range(240.0..=700.0)
             .show(ui, |ui| {
-                egui::ScrollArea::both().id_salt("right").show(ui, |ui| {
-                    self.result.ui(ui, cx, out);
-                    ui.separator();
-                    self.assignment.ui(ui, cx, out);
-                    ui.separator();
-                    self.placement.ui(ui, cx, out);
-                    ui.separator();
-                    self.joint.ui(ui, cx, out);
-                });
+                egui::ScrollArea::vertical()
+                    .id_salt("right")
+                    .show(ui, |ui| {
+                        self.result.ui(ui, cx, out);
+                        ui.separator();
+                        self.assignment.ui(ui, cx, out);
+                        ui.separator();
+                        self.placement.ui(ui, cx, out);
+                        ui.separator();
+                        self.joint.ui(ui, cx, out);
+                    });
             });
         egui::CentralPanel::default().show(ui, |ui| {
             ui.horizontal(|ui| {

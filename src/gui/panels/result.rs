@@ -14,7 +14,7 @@ use crate::gui::command::{CommandSink, DialogPurpose, ModelCommand, UiCommand};
 use crate::gui::format;
 use crate::gui::jobs::JointResult;
 use crate::gui::model::AppState;
-use crate::gui::widgets::path_field;
+use crate::gui::widgets::{path_field, wide};
 use crate::refine::RefineMode;
 
 pub const RESULT_HEADING: &str = "Result";
@@ -248,11 +248,39 @@ fn pose_ui(ui: &mut egui::Ui, state: &AppState, j: &JointResult) {
         .result
         .sigma_total
         .map(|t| [t.x, t.y, t.z, t.roll, t.pitch, t.yaw]);
-    ui.weak("positioning_from_acquisition, the pose the export writes");
+    ui.weak("positioning_from_acquisition, the pose the export writes; \"held\": not determined by these captures, kept with the prior shown");
+    wide(ui, "result_pose_scroll", |ui| {
+        pose_grid(ui, r, &values, rough, total)
+    });
+    if let Some(frame) = &j.result.parent_frame {
+        ui.label(format!("parent frame: {frame}"));
+    }
+    if let Some(o) = &j.result.range_offset_m {
+        ui.label(format!(
+            "range offsets (total 1σ): positioning {:+.1} ± {:.1} mm ({}), acquisition {:+.1} ± {:.1} mm ({})",
+            o.positioning.value * 1e3,
+            o.positioning.sigma_total.max(o.positioning.sigma) * 1e3,
+            o.positioning.source,
+            o.acquisition.value * 1e3,
+            o.acquisition.sigma_total.max(o.acquisition.sigma) * 1e3,
+            o.acquisition.source
+        ));
+    }
+}
+
+type Axes6 = [f64; 6];
+
+fn pose_grid(
+    ui: &mut egui::Ui,
+    r: &crate::refine::Refinement,
+    values: &Axes6,
+    rough: Option<Axes6>,
+    total: Option<[Option<f64>; 6]>,
+) {
     egui::Grid::new("result_pose")
         .num_columns(4)
         .striped(true)
-        .spacing([12.0, 3.0])
+        .spacing([8.0, 3.0])
         .show(ui, |ui| {
             ui.label("");
             ui.strong("result");
@@ -268,7 +296,7 @@ fn pose_ui(ui: &mut egui::Ui, state: &AppState, j: &JointResult) {
                 if r.estimated[k] {
                     ui.monospace(RichText::new(format::sigma(k, sigma)).strong());
                 } else {
-                    let prior = sigma.map(|s| format!(" ({} prior)", format::sigma(k, Some(s))));
+                    let prior = sigma.map(|s| format!(" {}", format::sigma(k, Some(s))));
                     ui.monospace(format!("held{}", prior.unwrap_or_default()))
                         .on_hover_text("not determined by these captures: kept from the rough pose (or as typed), its prior in the budget");
                 }
@@ -279,20 +307,6 @@ fn pose_ui(ui: &mut egui::Ui, state: &AppState, j: &JointResult) {
                 ui.end_row();
             }
         });
-    if let Some(frame) = &j.result.parent_frame {
-        ui.label(format!("parent frame: {frame}"));
-    }
-    if let Some(o) = &j.result.range_offset_m {
-        ui.label(format!(
-            "range offsets (total 1σ): positioning {:+.1} ± {:.1} mm ({}), acquisition {:+.1} ± {:.1} mm ({})",
-            o.positioning.value * 1e3,
-            o.positioning.sigma_total.max(o.positioning.sigma) * 1e3,
-            o.positioning.source,
-            o.acquisition.value * 1e3,
-            o.acquisition.sigma_total.max(o.acquisition.sigma) * 1e3,
-            o.acquisition.source
-        ));
-    }
 }
 
 #[cfg(test)]

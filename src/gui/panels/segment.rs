@@ -23,7 +23,7 @@ fn segment_ui(ui: &mut egui::Ui, cx: &ViewContext, out: &mut CommandSink) {
     let state = cx.state;
     let old = state.settings.segment;
     let mut p = old;
-    ui.spacing_mut().slider_width = 110.0;
+    ui.spacing_mut().slider_width = 80.0;
     ui.horizontal_wrapped(|ui| {
         ui.label("Segmentation:");
         ui.radio_value(&mut p.method, SegmentMethod::Robust, "robust");

@@ -1,0 +1,489 @@
+//! The GUI as a technician meets it (issue 8), driven headlessly with
+//! egui_kittest: no confident number for what the data cannot tell, one
+//! pose that is the result, no false errors with several captures, the
+//! assignment check says what the solver will say, commands are drawn at
+//! once, a panicking job is reported, replies land on their own capture,
+//! and at 1024×700 the target's segments are visible and clickable.
+#![cfg(feature = "gui")]
+
+mod gui_common;
+
+use std::path::PathBuf;
+
+use dual_lidar_calib::assign::Role;
+use dual_lidar_calib::gui::model::CaptureStatus;
+use dual_lidar_calib::gui::{format, AppOptions, CentralTab, ModelCommand, EXPORT_LABEL};
+use dual_lidar_calib::io::result_file::read_result;
+use dual_lidar_calib::scan::SensorRole;
+use egui_kittest::kittest::{NodeT, Queryable};
+use gui_common::*;
+
+fn placements(n: usize) -> Vec<PathBuf> {
+    (1..=n)
+        .map(|k| sample().join(format!("placement_{k}")))
+        .collect()
+}
+
+/// A copy of sample placements in a temporary directory (files written there).
+fn copied(n: usize) -> (tempfile::TempDir, Vec<PathBuf>) {
+    let dir = tempfile::tempdir().unwrap();
+    let dirs = placements(n)
+        .iter()
+        .map(|src| {
+            let dst = dir.path().join(src.file_name().unwrap());
+            std::fs::create_dir(&dst).unwrap();
+            for f in [
+                "positioning.json",
+                "acquisition.json",
+                "positioning.csv",
+                "acquisition.csv",
+            ] {
+                if src.join(f).exists() {
+                    std::fs::copy(src.join(f), dst.join(f)).unwrap();
+                }
+            }
+            dst
+        })
+        .collect();
+    std::fs::copy(sample().join("rough.json"), dir.path().join("rough.json")).unwrap();
+    (dir, dirs)
+}
+
+fn export_enabled(h: &egui_kittest::Harness<'static, App>) -> bool {
+    !h.get_by_label(EXPORT_LABEL).accesskit_node().is_disabled()
+}
+
+/// Finding 1: 6-DoF on level captures is refused, shown, and nothing is
+/// exported; one placement in 6-DoF too. No sigma is shown at all.
+#[test]
+fn six_dof_on_level_captures_is_refused_not_shown_as_a_result() {
+    for n in [3, 1] {
+        let mut h = harness(options(placements(n)));
+        settle(&mut h);
+        click(&mut h, "6-DoF (tilted target)");
+        settle(&mut h);
+        let s = app(&h).state();
+        assert!(s.final_pose().is_none(), "{n} placement(s): no result");
+        let err = match s.joint.as_ref().map(|j| &j.result) {
+            Some(Err(e)) => e.clone(),
+            other => panic!("{n} placement(s): expected a refusal, got {other:?}"),
+        };
+        assert!(err.contains("[check "), "{err}");
+        assert!(
+            h.query_by_label(&format!("refused: {err}")).is_some(),
+            "the refusal is shown"
+        );
+        assert!(h
+            .query_by_label("no result: nothing can be exported")
+            .is_some());
+        assert!(!export_enabled(&h), "Export is disabled");
+        // The refusal itself may quote what the placements cannot tell.
+        let sigmas: Vec<String> = h
+            .query_all_by_label_contains("±")
+            .filter(|n| {
+                !n.accesskit_node()
+                    .value()
+                    .is_some_and(|v| v.contains("refused"))
+            })
+            .map(|n| {
+                format!(
+                    "{:?} {:?}",
+                    n.accesskit_node().value(),
+                    n.accesskit_node().description()
+                )
+            })
+            .collect();
+        assert!(sigmas.is_empty(), "no sigma shown: {sigmas:?}");
+        let out = tempfile::tempdir().unwrap();
+        let file = out.path().join("calibration.json");
+        push(&mut h, ModelCommand::ExportResult(file.clone()));
+        settle(&mut h);
+        assert!(!file.exists(), "nothing written");
+    }
+}
+
+/// Finding 2: the pose shown beside Export is the pose exported, and the
+/// before/after views judge that pose.
+#[test]
+fn the_pose_beside_export_is_the_pose_exported_and_judged() {
+    let mut h = harness(options(placements(3)));
+    settle(&mut h);
+    click(&mut h, "Solve all (3)");
+    settle(&mut h);
+    let state = app(&h).state();
+    let result = state.final_pose().expect("a result");
+    let joint = state.current_joint().unwrap().clone();
+    let pose = dual_lidar_calib::geometry::Pose::from_isometry(&result);
+    let v = [
+        pose.xyz_m[0],
+        pose.xyz_m[1],
+        pose.xyz_m[2],
+        pose.rpy_rad[0],
+        pose.rpy_rad[1],
+        pose.rpy_rad[2],
+    ];
+    for (k, value) in v.iter().enumerate() {
+        let text = format::value(k, *value);
+        assert!(
+            h.query_all_by_label(&text).next().is_some(),
+            "result {} shown as {text}",
+            format::AXES[k]
+        );
+    }
+    // The placement's own closed form differs and is labelled as such.
+    let shown = state.shown().unwrap();
+    let shown_id = shown.id;
+    let own = state
+        .solution(shown)
+        .unwrap()
+        .solution
+        .positioning_from_acquisition;
+    assert!(pose_diff(&own, &result) > 1e-6);
+    assert!(h.query_by_label("closed form").is_some());
+    // Export writes that pose.
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("calibration.json");
+    push(&mut h, ModelCommand::ExportResult(out.clone()));
+    settle(&mut h);
+    let file = read_result(&out).unwrap();
+    let m = result.to_homogeneous();
+    for (r, row) in file.positioning_from_acquisition.iter().enumerate() {
+        for (c, x) in row.iter().enumerate() {
+            assert!((x - m[(r, c)]).abs() < 1e-12);
+        }
+    }
+    // The judge's "after" is the result: its points are the acquisition
+    // points under the exported pose.
+    let k = app(&h).state().joint_index(shown_id).unwrap();
+    let view = &joint.views[k];
+    let faces = &joint.calibration.as_ref().unwrap().placements[k]
+        .analysis
+        .face_points;
+    let p = faces.l_a[0];
+    let want = result * nalgebra::Point3::new(p.x, p.y, 0.0);
+    assert!((view.after.points[0][0] - want).norm() < 1e-9);
+    let rough = app(&h).state().rough.unwrap();
+    let before = rough * nalgebra::Point3::new(p.x, p.y, 0.0);
+    assert!((view.before.points[0][0] - before).norm() < 1e-9);
+    assert!(view.after.f_cop_m()[3] < view.before.f_cop_m()[3]);
+    h.state_mut().as_mut().unwrap().set_tab(CentralTab::Judge);
+    settle(&mut h);
+    let after = format::mm(view.after.f_cop_m()[3], 2);
+    assert!(
+        h.query_all_by_label(&after).next().is_some(),
+        "judge shows {after}"
+    );
+}
+
+/// Finding 5: several captures and a settings file: no false error.
+#[test]
+fn several_captures_with_a_settings_file_give_no_false_error() {
+    let config = tempfile::tempdir().unwrap();
+    let (_dir, dirs) = copied(3);
+    let mut more = placements(3);
+    more.extend(dirs);
+    let mut h = harness(AppOptions {
+        config_dir: Some(config.path().to_path_buf()),
+        ..options(more)
+    });
+    settle(&mut h);
+    for _ in 0..3 {
+        push(&mut h, dual_lidar_calib::gui::UiCommand::SetDark(false));
+        push(&mut h, dual_lidar_calib::gui::UiCommand::SetDark(true));
+    }
+    settle(&mut h);
+    let errors: Vec<&str> = app(&h).state().errors().collect();
+    assert!(errors.is_empty(), "{errors:?}");
+    assert!(app(&h).ui_errors().is_empty(), "{:?}", app(&h).ui_errors());
+    assert!(config.path().join("gui.json").exists());
+    let leftovers: Vec<_> = std::fs::read_dir(config.path())
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_name().to_string_lossy().contains("tmp"))
+        .collect();
+    assert!(leftovers.is_empty(), "{leftovers:?}");
+}
+
+fn select(h: &mut egui_kittest::Harness<'static, App>, sensor: SensorRole, id: usize) {
+    push(h, ModelCommand::SelectSegment(Some((sensor, id))));
+    h.step();
+}
+
+/// Finding 8: swapped faces or a wall as L_B are not "OK"; the solver's
+/// words are shown before solving, Solve says the same, and the joint
+/// solve says it left the placement out.
+#[test]
+fn the_assignment_check_says_what_the_solver_will_say() {
+    let mut h = harness(options(placements(2)));
+    settle(&mut h);
+    click(&mut h, "Solve all (2)");
+    settle(&mut h);
+    assert!(h
+        .query_by_label(dual_lidar_calib::gui::PLAUSIBLE_TEXT)
+        .is_some());
+    let auto = app(&h).state().captures[0]
+        .auto()
+        .cloned()
+        .unwrap()
+        .unwrap();
+    let [la, lb, _] = auto.acquisition_segments;
+    let views = app(&h).state().captures[0].views().cloned().unwrap();
+    let wall = views
+        .acquisition
+        .segments
+        .iter()
+        .filter(|s| !auto.acquisition_segments.contains(&s.id))
+        .max_by(|a, b| a.length_m.total_cmp(&b.length_m))
+        .unwrap()
+        .id;
+    for case in ["swapped", "wall"] {
+        push(&mut h, ModelCommand::UseAutoAssignment);
+        settle(&mut h);
+        if case == "swapped" {
+            select(&mut h, SensorRole::Acquisition, lb);
+            push(&mut h, ModelCommand::AssignRole(Role::LA));
+            select(&mut h, SensorRole::Acquisition, la);
+            push(&mut h, ModelCommand::AssignRole(Role::LB));
+        } else {
+            select(&mut h, SensorRole::Acquisition, wall);
+            push(&mut h, ModelCommand::AssignRole(Role::LB));
+        }
+        settle(&mut h);
+        let s = app(&h).state();
+        let c = &s.captures[0];
+        assert!(
+            h.query_by_label(dual_lidar_calib::gui::PLAUSIBLE_TEXT)
+                .is_none(),
+            "{case}: not OK"
+        );
+        assert!(!s.can_solve(c), "{case}: cannot be solved");
+        let words = match (c.blocking_issue(), s.refusal(c)) {
+            (Some(issue), _) => format!("blocking: {issue}"),
+            (None, Some(e)) => format!("blocking: solve refuses: {e}"),
+            (None, None) => panic!("{case}: neither the check nor the solver objects"),
+        };
+        assert!(h.query_by_label(&words).is_some(), "{case}: shown: {words}");
+        assert_eq!(s.status(c), CaptureStatus::Refused, "{case}");
+        if let Some(e) = s.refusal(c) {
+            let e = e.to_string();
+            push(&mut h, ModelCommand::Solve);
+            settle(&mut h);
+            let last = app(&h).state().last_message().unwrap().text.clone();
+            assert!(last.contains(&e), "Solve says the same words: {last}");
+        }
+        // The joint solve goes on with the other placement and says so.
+        let s = app(&h).state();
+        let left = s.left_out();
+        assert_eq!(left.len(), 1, "{case}: {left:?}");
+        assert_eq!(left[0].name, "placement_1");
+        assert_eq!(s.current_joint().unwrap().refinement.placements.len(), 1);
+        assert!(h
+            .query_by_label_contains("left out: placement_1 (")
+            .is_some());
+    }
+}
+
+/// Finding 10: what a command changes is drawn without another input event.
+#[test]
+fn commands_are_drawn_at_once() {
+    let mut h = loaded_sample();
+    let auto = app(&h).state().captures[0]
+        .auto()
+        .cloned()
+        .unwrap()
+        .unwrap();
+    let lb = auto.acquisition_segments[1];
+    select(&mut h, SensorRole::Acquisition, lb);
+    h.run();
+    h.key_press(egui::Key::Num3);
+    h.run();
+    assert!(
+        h.query_by_label_contains("L_A, L_B").is_some(),
+        "the role key's effect is drawn"
+    );
+    push(&mut h, ModelCommand::UseAutoAssignment);
+    settle(&mut h);
+    // The quit question appears without a pointer move.
+    click(&mut h, "Solve");
+    settle(&mut h);
+    h.input_mut()
+        .viewports
+        .entry(egui::ViewportId::ROOT)
+        .or_default()
+        .events
+        .push(egui::ViewportEvent::Close);
+    h.run();
+    assert!(app(&h).state().unsaved_result);
+    assert!(app(&h).quit_dialog_open());
+    assert!(h.query_by_label("Quit without exporting?").is_some());
+}
+
+/// A job that panics is reported; the app is not busy forever and still works.
+#[test]
+fn a_panicking_job_is_reported_and_the_app_stays_usable() {
+    let mut h = loaded_sample();
+    h.state_mut().as_mut().unwrap().run_panicking_job();
+    settle(&mut h);
+    let errors: Vec<String> = app(&h).state().errors().map(String::from).collect();
+    assert!(
+        errors.iter().any(|e| e.contains("failed unexpectedly")),
+        "{errors:?}"
+    );
+    assert_eq!(app(&h).busy(), 0);
+    click(&mut h, "Solve");
+    settle(&mut h);
+    let s = app(&h).state();
+    assert_eq!(s.status(&s.captures[0]), CaptureStatus::Solved);
+}
+
+/// A reply lands on the capture it is about, not on the one shown when it
+/// arrives.
+#[test]
+fn switching_captures_during_an_assignment_write() {
+    let (_dir, dirs) = copied(2);
+    let mut h = harness(options(dirs.clone()));
+    settle(&mut h);
+    let ids: Vec<_> = app(&h).state().captures.iter().map(|c| c.id).collect();
+    push(&mut h, ModelCommand::SelectCapture(ids[0]));
+    push(&mut h, ModelCommand::SaveAssignment);
+    push(&mut h, ModelCommand::SelectCapture(ids[1]));
+    settle(&mut h);
+    let s = app(&h).state();
+    assert_eq!(s.selected, Some(ids[1]));
+    let written = dirs[0].join("assignment.json");
+    assert!(written.exists());
+    assert!(!dirs[1].join("assignment.json").exists());
+    assert_eq!(
+        s.captures[0].saved_assignment.as_deref(),
+        Some(written.as_path())
+    );
+    assert_eq!(s.captures[1].saved_assignment, None);
+}
+
+/// Finding 7: rough.json beside the captures is found and said so.
+#[test]
+fn rough_json_beside_the_captures_is_found() {
+    let (dir, dirs) = copied(1);
+    let mut h = harness(AppOptions {
+        rough: None,
+        ..options(dirs)
+    });
+    settle(&mut h);
+    let s = app(&h).state();
+    assert!(s.rough.is_some(), "{:?}", s.messages);
+    assert_eq!(
+        s.rough_file().map(|p| p.as_path()),
+        Some(dir.path().join("rough.json").as_path())
+    );
+    assert!(h.query_all_by_label_contains("(found ").next().is_some());
+    assert!(s.errors().next().is_none(), "{:?}", s.messages);
+}
+
+/// Finding 3: at 1024×700 the target's five segments are drawn in the
+/// centre (not under a side panel) and a click on one selects it.
+#[test]
+fn at_1024_by_700_the_target_segments_are_visible_and_clickable() {
+    let options = options(placements(1));
+    let mut h = egui_kittest::Harness::builder()
+        .with_size([1024.0, 700.0])
+        .build_ui_state(
+            move |ui, app: &mut App| {
+                let app = app.get_or_insert_with(|| {
+                    dual_lidar_calib::gui::CalibApp::new(ui.ctx(), options.clone())
+                });
+                app.frame_ui(ui);
+            },
+            None,
+        );
+    h.step();
+    settle(&mut h);
+    for _ in 0..5 {
+        h.step();
+    }
+    let right_panel = h.get_by_label("Result").rect().min.x;
+    let left_panel = h.get_by_label("Captures").rect().max.x;
+    let screen = h.ctx.content_rect();
+    let auto = app(&h).state().captures[0]
+        .auto()
+        .cloned()
+        .unwrap()
+        .unwrap();
+    let segments = auto
+        .positioning_segments
+        .iter()
+        .map(|id| (SensorRole::Positioning, *id))
+        .chain(
+            auto.acquisition_segments
+                .iter()
+                .map(|id| (SensorRole::Acquisition, *id)),
+        );
+    for (sensor, id) in segments {
+        let p = app(&h)
+            .segment_screen_pos(sensor, id)
+            .unwrap_or_else(|| panic!("{sensor:?} #{id} drawn"));
+        assert!(
+            p.x > left_panel && p.x < right_panel && screen.contains(p),
+            "{sensor:?} #{id} at {p:?}: centre spans {left_panel}..{right_panel}"
+        );
+    }
+    let lb = auto.acquisition_segments[1];
+    let p = app(&h)
+        .segment_screen_pos(SensorRole::Acquisition, lb)
+        .unwrap();
+    h.hover_at(p);
+    h.step();
+    for pressed in [true, false] {
+        h.event(egui::Event::PointerButton {
+            pos: p,
+            button: egui::PointerButton::Primary,
+            pressed,
+            modifiers: Default::default(),
+        });
+    }
+    h.step();
+    h.step();
+    assert_eq!(
+        app(&h).state().captures[0].selected_segment,
+        Some((SensorRole::Acquisition, lb))
+    );
+}
+
+/// Finding 9: dragging the h0 slider re-segments while it moves, not on release.
+#[test]
+fn the_segmentation_slider_applies_while_dragging() {
+    let mut h = loaded_sample();
+    let before = app(&h).state().settings.segment.h0_m;
+    let slider = h
+        .query_all_by_label(dual_lidar_calib::gui::H0_LABEL)
+        .find(|n| n.accesskit_node().role() == egui::accesskit::Role::Slider)
+        .expect("the h0 slider")
+        .rect();
+    let start = slider.center();
+    h.hover_at(start);
+    h.step();
+    h.event(egui::Event::PointerButton {
+        pos: start,
+        button: egui::PointerButton::Primary,
+        pressed: true,
+        modifiers: Default::default(),
+    });
+    h.step();
+    for dx in [10.0, 20.0, 30.0] {
+        h.hover_at(start + egui::vec2(dx, 0.0));
+        h.step();
+    }
+    // Still pressed: the setting and the segmentation follow the pointer.
+    settle(&mut h);
+    let s = app(&h).state();
+    let now = s.settings.segment.h0_m;
+    assert!(now > before, "h0 {before} -> {now} while dragging");
+    let analysed = s.captures[0].analysis.as_ref().unwrap().key.segment.h0_m;
+    assert_eq!(analysed, now, "segmented with the dragged value");
+    h.event(egui::Event::PointerButton {
+        pos: start + egui::vec2(30.0, 0.0),
+        button: egui::PointerButton::Primary,
+        pressed: false,
+        modifiers: Default::default(),
+    });
+    h.step();
+}
