@@ -7,6 +7,7 @@ use std::collections::BTreeMap;
 use serde::{Deserialize, Serialize};
 
 use super::segment_window::segment_in_window;
+use super::straight_run::straight_run;
 use super::window::{Assignment, BearingWindow, Role};
 use crate::geometry::LineFit;
 use crate::scan::{ScanPoint, SensorRole};
@@ -170,6 +171,15 @@ pub enum AssignmentIssue {
     SeveralSegments { role: Role, segments: Vec<usize> },
     /// H_A and H_B are far from perpendicular.
     NotPerpendicular { angle_rad: f64, limit_rad: f64 },
+    /// The straight run of points the window lies on continues well beyond
+    /// it and past the segments it touches: the window holds `in_window` of
+    /// the `on_line` points of its face (a face split by the segmentation).
+    /// Not blocking.
+    PartOfFace {
+        role: Role,
+        in_window: usize,
+        on_line: usize,
+    },
 }
 
 impl AssignmentIssue {
@@ -238,13 +248,23 @@ impl std::fmt::Display for AssignmentIssue {
                 angle_rad.to_degrees(),
                 limit_rad.to_degrees()
             ),
+            AssignmentIssue::PartOfFace {
+                role,
+                in_window,
+                on_line,
+            } => write!(
+                f,
+                "{role}: the window holds {in_window} of the {on_line} points on its straight line; \
+                 the face was split by the segmentation (raise h0) or widen the window"
+            ),
         }
     }
 }
 
 /// Checks a draft assignment against both scans: every role present and from
 /// its own lidar, no two roles on one segment or sharing bearings, enough
-/// points on straight faces, one segment per window, H_A ⟂ H_B.
+/// points on straight faces, one segment per window, each window over its
+/// whole straight run (not part of a split face), H_A ⟂ H_B.
 pub fn check_assignment(
     draft: &DraftAssignment,
     positioning: ScanData<'_>,
@@ -311,7 +331,7 @@ pub fn check_assignment(
             });
             continue;
         }
-        let touched: Vec<usize> = scan
+        let touched: Vec<&Segment> = scan
             .segments
             .iter()
             .filter(|s| {
@@ -319,12 +339,11 @@ pub fn check_assignment(
                     .iter()
                     .any(|p| window.contains(p.bearing_rad))
             })
-            .map(|s| s.id)
             .collect();
         if touched.len() > 1 {
             issues.push(AssignmentIssue::SeveralSegments {
                 role: *role,
-                segments: touched,
+                segments: touched.iter().map(|s| s.id).collect(),
             });
         }
         if let Some(fit) = LineFit::fit(&selected) {
@@ -334,6 +353,14 @@ pub fn check_assignment(
                     rms_m: fit.rms_m,
                     limit_m: limits.max_line_rms_m,
                 });
+            } else if let Some(run) = straight_run(scan.points, window, &fit) {
+                if run.is_part_of_face() && run.leaves(&touched) {
+                    issues.push(AssignmentIssue::PartOfFace {
+                        role: *role,
+                        in_window: run.in_window,
+                        on_line: run.on_line,
+                    });
+                }
             }
             fits.insert(*role, fit);
         }

@@ -254,3 +254,126 @@ fn drafts_serialize_as_a_role_map() {
     let back: DraftAssignment = serde_json::from_str(&text).unwrap();
     assert_eq!(back, d);
 }
+
+/// A segment over points `first..=last`.
+fn piece(id: usize, first: usize, last: usize, points: &[ScanPoint]) -> Segment {
+    let pts = &points[first..=last];
+    let xy: Vec<_> = pts.iter().map(|p| p.xy).collect();
+    let fit = LineFit::fit(&xy).unwrap();
+    Segment {
+        id,
+        first,
+        last,
+        length_m: fit.line.along_m(&xy[xy.len() - 1]) - fit.line.along_m(&xy[0]),
+        fit,
+        bearing_min_rad: pts[0].bearing_rad,
+        bearing_max_rad: pts[pts.len() - 1].bearing_rad,
+    }
+}
+
+/// A straight wall x = 2 m of 62 points, the positioning scan, cut into
+/// `pieces` (index ranges, as a small h0 would); H_A's window over beams
+/// `from..=to` only.
+fn wall_check(pieces: &[(usize, usize)], from: usize, to: usize) -> Vec<AssignmentIssue> {
+    let points: Vec<ScanPoint> = (0..62)
+        .map(|i| {
+            let b = -0.3 + i as f64 * 0.01;
+            let r = 2.0 / b.cos();
+            ScanPoint {
+                beam: i,
+                bearing_rad: b,
+                range_m: r,
+                xy: Point2::new(r * b.cos(), r * b.sin()),
+                samples: 1,
+            }
+        })
+        .collect();
+    let segments: Vec<Segment> = pieces
+        .iter()
+        .enumerate()
+        .map(|(id, &(first, last))| piece(id, first, last, &points))
+        .collect();
+    let mut d = DraftAssignment::default();
+    d.set(
+        Role::HA,
+        Some(RoleWindow {
+            window: BearingWindow::new(
+                points[from].bearing_rad - 0.004,
+                points[to].bearing_rad + 0.004,
+            )
+            .unwrap(),
+            sensor: SensorRole::Positioning,
+        }),
+    );
+    let none = ScanData {
+        points: &[],
+        segments: &[],
+    };
+    check_assignment(
+        &d,
+        ScanData {
+            points: &points,
+            segments: &segments,
+        },
+        none,
+        &CheckLimits::default(),
+    )
+    .into_iter()
+    .filter(|i| !matches!(i, AssignmentIssue::Missing { .. }))
+    .collect()
+}
+
+/// The wall cut in three pieces, the middle one of 39 points.
+const SPLIT: [(usize, usize); 3] = [(0, 11), (12, 50), (51, 61)];
+
+#[test]
+fn a_window_over_one_piece_of_a_split_face_is_flagged() {
+    let issues = wall_check(&SPLIT, 12, 50);
+    assert_eq!(
+        issues,
+        vec![AssignmentIssue::PartOfFace {
+            role: Role::HA,
+            in_window: 39,
+            on_line: 62
+        }]
+    );
+    assert!(!issues[0].is_blocking());
+    assert_eq!(
+        issues[0].to_string(),
+        "H_A: the window holds 39 of the 62 points on its straight line; \
+         the face was split by the segmentation (raise h0) or widen the window"
+    );
+    // The whole wall, or all but a few beams at its ends: nothing to say
+    // (the window covering several pieces is said by SeveralSegments).
+    let whole = wall_check(&SPLIT, 0, 61);
+    assert!(
+        !whole
+            .iter()
+            .any(|i| matches!(i, AssignmentIssue::PartOfFace { .. })),
+        "{whole:?}"
+    );
+    assert_eq!(wall_check(&[(0, 61)], 0, 61), vec![]);
+    assert_eq!(wall_check(&[(0, 61)], 2, 59), vec![]);
+}
+
+#[test]
+fn a_window_trimmed_inside_one_segment_is_not_a_split_face() {
+    // The automatic assignment trims windows inside a segment that runs
+    // over several faces (the paper's rule on the acquisition scan): the
+    // run does not leave the window's segment, so the check keeps quiet.
+    assert_eq!(wall_check(&[(0, 61)], 12, 50), vec![]);
+}
+
+#[test]
+fn windows_ending_at_the_corner_are_whole_faces() {
+    // The corner fixture: each H window runs from the wall's outer end to
+    // the corner, and the wall beyond it, another segment, is not collinear.
+    let f = Fixture::new(std::f64::consts::FRAC_PI_4);
+    let issues = f.check(&f.good());
+    assert!(
+        !issues
+            .iter()
+            .any(|i| matches!(i, AssignmentIssue::PartOfFace { .. })),
+        "{issues:?}"
+    );
+}

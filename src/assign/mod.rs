@@ -6,6 +6,7 @@ mod check;
 mod corner;
 mod cuts;
 mod segment_window;
+mod straight_run;
 mod trim;
 mod triple;
 mod window;
