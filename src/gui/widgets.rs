@@ -94,6 +94,14 @@ pub fn matrix_grid(ui: &mut egui::Ui, id: &str, m: &nalgebra::Matrix4<f64>) {
         });
 }
 
+/// Content wider than the panel scrolls sideways instead of widening it.
+pub fn wide<R>(ui: &mut egui::Ui, id: &str, add: impl FnOnce(&mut egui::Ui) -> R) -> R {
+    egui::ScrollArea::horizontal()
+        .id_salt(id)
+        .show(ui, add)
+        .inner
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -106,12 +114,4 @@ mod tests {
         assert_eq!(parse_number("inf"), None);
         assert_eq!(parse_number(""), None);
     }
-}
-
-/// Content wider than the panel scrolls sideways instead of widening it.
-pub fn wide<R>(ui: &mut egui::Ui, id: &str, add: impl FnOnce(&mut egui::Ui) -> R) -> R {
-    egui::ScrollArea::horizontal()
-        .id_salt(id)
-        .show(ui, add)
-        .inner
 }
