@@ -487,3 +487,56 @@ fn the_segmentation_slider_applies_while_dragging() {
     });
     h.step();
 }
+
+/// Finding 9: at h0 = 2 mm a face splits; a window over one piece of it
+/// (as a technician clicks it) is flagged, so the check no longer says OK.
+#[test]
+fn one_piece_of_a_split_face_is_not_ok() {
+    let mut h = loaded_sample();
+    let face = app(&h).state().captures[0]
+        .draft
+        .get(Role::HA)
+        .unwrap()
+        .window;
+    let mut p = app(&h).state().settings.segment;
+    p.h0_m = 0.002;
+    push(&mut h, ModelCommand::SetSegmentParams(p));
+    settle(&mut h);
+    let c = &app(&h).state().captures[0];
+    let view = c.views().unwrap().positioning.clone();
+    let face_points = face.select(&view.points).len();
+    let piece = view
+        .segments
+        .iter()
+        .filter(|s| {
+            let w = dual_lidar_calib::assign::window_for_segment(s, &view.points);
+            face.contains(w.min_rad) && face.contains(w.max_rad)
+        })
+        .max_by_key(|s| s.n_points())
+        .expect("a piece of H_A");
+    assert!(
+        3 * piece.n_points() < 2 * face_points,
+        "H_A splits at 2 mm: {} of {face_points}",
+        piece.n_points()
+    );
+    select(&mut h, SensorRole::Positioning, piece.id);
+    push(&mut h, ModelCommand::AssignRole(Role::HA));
+    settle(&mut h);
+    let c = &app(&h).state().captures[0];
+    let split: Vec<String> = c
+        .issues
+        .iter()
+        .filter(|i| {
+            matches!(
+                i,
+                dual_lidar_calib::assign::AssignmentIssue::PartOfFace { .. }
+            )
+        })
+        .map(|i| i.to_string())
+        .collect();
+    assert_eq!(split.len(), 1, "{:?}", c.issues);
+    assert!(h.query_by_label(&format!("check: {}", split[0])).is_some());
+    assert!(h
+        .query_by_label(dual_lidar_calib::gui::PLAUSIBLE_TEXT)
+        .is_none());
+}
