@@ -289,6 +289,7 @@ impl Model {
         if let Some(c) = s.capture_mut(id) {
             c.wanted = true;
         }
+        s.solve_pressed = Some(std::time::Instant::now());
         if let Some(text) = refusal {
             s.error(text);
         }

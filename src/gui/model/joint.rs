@@ -220,11 +220,18 @@ impl Model {
                         .iter()
                         .map(|l| format!("{} ({})", l.name, l.why))
                         .collect();
+                    let took = s
+                        .solve_pressed
+                        .take()
+                        .map(|t| {
+                            format!(" ({:.0} ms after Solve)", t.elapsed().as_secs_f64() * 1e3)
+                        })
+                        .unwrap_or_default();
                     s.info(if left.is_empty() {
-                        format!("joint solve over {n} placement(s) done")
+                        format!("joint solve over {n} placement(s) done{took}")
                     } else {
                         format!(
-                            "joint solve over {n} placement(s) done; left out: {}",
+                            "joint solve over {n} placement(s) done{took}; left out: {}",
                             left.join("; ")
                         )
                     });

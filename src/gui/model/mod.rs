@@ -73,6 +73,8 @@ pub struct AppState {
     pub solve_on_load: bool,
     /// A rough pose file is being read (no other is looked for meanwhile).
     pub rough_pending: bool,
+    /// When the operator last pressed Solve (the joint result says how long it took).
+    pub solve_pressed: Option<std::time::Instant>,
 }
 
 impl Default for AppState {
@@ -93,6 +95,7 @@ impl Default for AppState {
             joint_job: Job::default(),
             solve_on_load: false,
             rough_pending: false,
+            solve_pressed: None,
         }
     }
 }

@@ -138,14 +138,17 @@ fn fcop_bars(ui: &mut egui::Ui, v: &JudgeView, reset: bool) {
     let mut plot = Plot::new("fcop_bars")
         .height(140.0)
         .y_axis_label("f_cop (mm)")
-        .x_axis_formatter(move |m, _| {
-            let i = m.value.round();
-            if (m.value - i).abs() < 1e-6 && (0.0..4.0).contains(&i) {
-                names[i as usize].to_string()
-            } else {
-                String::new()
-            }
-        })
+        .custom_x_axes(vec![egui_plot::AxisHints::new_x()
+            .label_spacing(14.0..=18.0)
+            .formatter(move |m, _| {
+                let i = m.value.round();
+                if (m.value - i).abs() < 1e-6 && (0.0..4.0).contains(&i) {
+                    names[i as usize].to_string()
+                } else {
+                    String::new()
+                }
+            })])
+        .x_grid_spacer(egui_plot::uniform_grid_spacer(|_| [0.5, 1.0, 1.0]))
         .allow_drag(false)
         .allow_zoom(false)
         .allow_scroll(false)
@@ -183,11 +186,14 @@ fn histograms(ui: &mut egui::Ui, v: &JudgeView, reset: bool) {
             );
             let mut plot = Plot::new(("residual_hist", face))
                 .height(150.0)
-                .x_axis_label("distance (mm)")
+                .custom_x_axes(vec![egui_plot::AxisHints::new_x()
+                    .label("distance (mm)")
+                    .label_spacing(22.0..=28.0)])
                 .y_axis_label("points")
                 .include_y(0.0)
                 .include_x(-range * 1e3)
                 .include_x(range * 1e3)
+                .x_grid_spacer(egui_plot::uniform_grid_spacer(labelled_steps))
                 .allow_scroll(false);
             if reset {
                 plot = plot.reset();
@@ -198,6 +204,20 @@ fn histograms(ui: &mut egui::Ui, v: &JudgeView, reset: bool) {
             });
         }
     });
+}
+
+/// Grid steps with about three labelled marks over the visible span
+/// (1, 2 or 5 times a power of ten), so a narrow histogram labels more than 0.
+fn labelled_steps(input: egui_plot::GridInput) -> [f64; 3] {
+    let span = (input.bounds.1 - input.bounds.0).abs().max(1e-9);
+    let rough = span / 3.0;
+    let power = 10f64.powf(rough.log10().floor());
+    let step = [1.0, 2.0, 5.0, 10.0]
+        .into_iter()
+        .map(|m| m * power)
+        .find(|s| *s >= rough)
+        .unwrap_or(10.0 * power);
+    [step / 10.0, step / 2.0, step]
 }
 
 /// Top (x–y), side (x–z) and front (y–z) projections of one pose's view.
