@@ -540,3 +540,32 @@ fn one_piece_of_a_split_face_is_not_ok() {
         .query_by_label(dual_lidar_calib::gui::PLAUSIBLE_TEXT)
         .is_none());
 }
+
+/// Finding 12: a restored session comes back solved, with its rough pose
+/// file in the field.
+#[test]
+fn a_restored_session_comes_back_solved_with_its_rough_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let session = dir.path().join("session.json");
+    let mut h = loaded_sample();
+    click(&mut h, "Solve");
+    settle(&mut h);
+    push(&mut h, ModelCommand::SaveSession(session.clone()));
+    settle(&mut h);
+    let mut again = harness(AppOptions {
+        rough: None,
+        ..options(vec![])
+    });
+    push(&mut again, ModelCommand::LoadSession(session));
+    settle(&mut again);
+    let s = app(&again).state();
+    assert_eq!(s.status(&s.captures[0]), CaptureStatus::Solved);
+    assert!(s.final_pose().is_some(), "the result is back too");
+    let field = again
+        .get_by_label("Rough pose file")
+        .accesskit_node()
+        .value()
+        .unwrap_or_default()
+        .to_string();
+    assert_eq!(field, sample().join("rough.json").display().to_string());
+}

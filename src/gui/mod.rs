@@ -20,8 +20,9 @@ pub use app::{AppOptions, CalibApp, UiReply};
 pub use command::{CaptureId, Command, ModelCommand, UiCommand};
 pub use panels::{
     clipboard_matrix, clipboard_pose, CentralTab, JudgeMode, ESTIMATE_OFFSETS_LABEL, EXPORT_LABEL,
-    H0_LABEL, LEVEL_LABEL, PLAUSIBLE_TEXT, RESULT_HEADING, SIXDOF_LABEL, TOTAL_SIGMA_LABEL,
+    H0_LABEL, LEVEL_LABEL, PLAUSIBLE_TEXT, RESULT_HEADING, SIXDOF_LABEL,
 };
+pub use widgets::TOTAL_SIGMA_LABEL;
 
 /// Opens the GUI window and runs until it is closed.
 pub fn run(options: AppOptions) -> anyhow::Result<()> {

@@ -4,6 +4,9 @@
 use egui::RichText;
 
 use super::format;
+
+/// The label of the total-uncertainty columns (statistical plus systematic, GUM).
+pub const TOTAL_SIGMA_LABEL: &str = "total 1σ";
 use crate::geometry::Pose;
 
 /// A typed number, if it is one (finite; a decimal comma is accepted).

@@ -6,7 +6,8 @@ use std::path::PathBuf;
 use std::sync::Arc;
 
 use super::capture::{AnalysisKey, AssignmentOrigin, CaptureEntry};
-use super::{Model, ModelReply, RoughSource};
+use super::reply::ModelReply;
+use super::{Model, RoughSource};
 use crate::assign::{window_for_segment, DraftAssignment, RoleWindow};
 use crate::gui::command::{CaptureId, ModelCommand};
 use crate::gui::jobs;

@@ -5,41 +5,16 @@
 
 use std::sync::Arc;
 
-use super::{AppState, CaptureEntry, Model, ModelReply};
+use super::joint_state::{Joint, JointKey, LeftOut};
+use super::reply::ModelReply;
+use super::{AppState, CaptureEntry, Model};
 use crate::assign::Assignment;
-use crate::calibrate::CalibrationSettings;
 use crate::gui::command::CaptureId;
 use crate::gui::jobs::{calibrate_joint, JointItem, JointResult};
 use crate::pipeline::AssignmentSource;
 use crate::refine::RefineMode;
 
 use super::capture::AssignmentOrigin;
-
-/// What a joint solve was run on.
-#[derive(Debug, Clone, PartialEq)]
-pub struct JointKey {
-    pub mode: RefineMode,
-    /// The used captures with a key of their input, in list order.
-    pub inputs: Vec<(CaptureId, u64)>,
-    pub settings: CalibrationSettings,
-}
-
-/// The last joint solve.
-#[derive(Debug, Clone)]
-pub struct Joint {
-    pub key: JointKey,
-    pub result: Result<Arc<JointResult>, String>,
-    /// Its key is the current one (kept up to date by the model).
-    pub current: bool,
-}
-
-/// A capture that is not in the joint solve although "use in solve" is on.
-#[derive(Debug, Clone, PartialEq)]
-pub struct LeftOut {
-    pub id: CaptureId,
-    pub name: String,
-    pub why: String,
-}
 
 fn assignment_key(a: &Assignment) -> u64 {
     use std::hash::{Hash, Hasher};

@@ -6,7 +6,9 @@
 mod apply;
 mod capture;
 mod joint;
+mod joint_state;
 mod replies;
+mod reply;
 mod session;
 
 use std::path::PathBuf;
@@ -18,8 +20,8 @@ pub use capture::{
     Analysis, AnalysisKey, AssignmentOrigin, CaptureEntry, CaptureStatus, Job, LoadState, SolveKey,
     SolveOutcome,
 };
-pub use joint::{Joint, JointKey, LeftOut};
-pub use replies::ModelReply;
+pub use joint_state::{Joint, JointKey, LeftOut};
+pub use reply::ModelReply;
 
 use super::command::{CaptureId, ModelCommand};
 use super::jobs::{JointResult, Solved};

@@ -5,7 +5,7 @@
 
 use egui::{DragValue, RichText};
 
-use super::ViewContext;
+use super::context::ViewContext;
 use crate::assign::Role;
 use crate::gui::command::{CommandSink, ModelCommand};
 use crate::gui::model::{AppState, AssignmentOrigin, CaptureEntry};

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 
 use egui::{Color32, RichText};
 
-use super::ViewContext;
+use super::context::ViewContext;
 use crate::gui::command::{CommandSink, DialogPurpose, ModelCommand, UiCommand};
 use crate::gui::model::CaptureStatus;
 use crate::gui::widgets::path_field;

@@ -5,19 +5,14 @@
 
 use egui::RichText;
 
-use super::ViewContext;
+use super::context::ViewContext;
 use crate::gui::command::{CommandSink, ModelCommand};
 use crate::gui::format;
 use crate::gui::jobs::JointResult;
 use crate::gui::model::{AppState, CaptureStatus};
-use crate::gui::widgets::wide;
+use crate::gui::widgets::{wide, TOTAL_SIGMA_LABEL};
 use crate::refine::{direction_words, RefineMode, AXES};
 
-/// The mode choice's labels.
-pub const LEVEL_LABEL: &str = "level (paper)";
-pub const SIXDOF_LABEL: &str = "6-DoF (tilted target)";
-/// The range-offset checkbox's label.
-pub const ESTIMATE_OFFSETS_LABEL: &str = "estimate range offsets";
 /// The heading of the budget table.
 pub const BUDGET_HEADING: &str = "Uncertainty budget";
 
@@ -56,7 +51,7 @@ fn sigma_ui(ui: &mut egui::Ui, j: &JointResult) {
             ui.label("");
             ui.strong("statistical 1σ")
                 .on_hover_text("type A: what the range noise of these captures gives");
-            ui.strong(super::TOTAL_SIGMA_LABEL);
+            ui.strong(TOTAL_SIGMA_LABEL);
             ui.end_row();
             for k in 0..6 {
                 ui.label(format::axis_label(k));

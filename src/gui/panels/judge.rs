@@ -7,7 +7,7 @@
 use egui::{Color32, RichText};
 use egui_plot::{Bar, BarChart, Plot, Points};
 
-use super::ViewContext;
+use super::context::ViewContext;
 use crate::gui::format;
 use crate::gui::jobs::{JudgeView, Projection};
 use crate::gui::plot::{decimate, face_color, outline};

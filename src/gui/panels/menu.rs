@@ -4,8 +4,7 @@ use std::path::PathBuf;
 
 use egui::RichText;
 
-use super::result::ResultPanel;
-use super::ViewContext;
+use super::context::ViewContext;
 use crate::gui::command::{CommandSink, DialogPurpose, ModelCommand, UiCommand};
 
 /// The menu bar.
@@ -92,7 +91,7 @@ impl QuitDialog {
         &mut self,
         ctx: &egui::Context,
         cx: &ViewContext,
-        result: &ResultPanel,
+        export_path: &str,
         out: &mut CommandSink,
     ) {
         if !self.open {
@@ -105,7 +104,7 @@ impl QuitDialog {
                 ui.weak(format!("(last export: {})", p.display()));
             }
             ui.horizontal(|ui| {
-                let path = result.export_path.trim().to_string();
+                let path = export_path.trim().to_string();
                 if ui
                     .add_enabled(
                         !path.is_empty() && cx.state.final_pose().is_some(),

@@ -7,6 +7,7 @@
 
 mod assignment;
 mod captures;
+mod context;
 mod joint;
 mod judge;
 mod menu;
@@ -21,27 +22,16 @@ mod session;
 use std::path::PathBuf;
 
 pub use assignment::PLAUSIBLE_TEXT;
-pub use joint::{ESTIMATE_OFFSETS_LABEL, LEVEL_LABEL, SIXDOF_LABEL};
+pub use context::ViewContext;
 pub use judge::JudgeMode;
 pub use result::{
-    clipboard_matrix, clipboard_pose, EXPORT_LABEL, RESULT_HEADING, TOTAL_SIGMA_LABEL,
+    clipboard_matrix, clipboard_pose, ESTIMATE_OFFSETS_LABEL, EXPORT_LABEL, LEVEL_LABEL,
+    RESULT_HEADING, SIXDOF_LABEL,
 };
 pub use scans::segment_screen_pos;
 pub use segment::H0_LABEL;
 
 use super::command::{CommandSink, DialogPurpose, ModelCommand};
-use super::model::AppState;
-
-/// What panels read while drawing.
-pub struct ViewContext<'a> {
-    pub state: &'a AppState,
-    /// Background jobs running.
-    pub busy: usize,
-    pub recent: &'a [PathBuf],
-    pub dark: bool,
-    /// Shown in the status bar when set.
-    pub frame_ms: Option<f32>,
-}
 
 /// Which big view the centre shows.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -140,7 +130,7 @@ impl Panels {
                 CentralTab::Judge => self.judge.ui(ui, cx),
             }
         });
-        self.quit.ui(ui.ctx(), cx, &self.result, out);
+        self.quit.ui(ui.ctx(), cx, &self.result.export_path, out);
     }
 
     /// Fills the typed field a file dialog answered for; the command to run.

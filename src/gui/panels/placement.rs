@@ -5,7 +5,7 @@
 
 use egui::RichText;
 
-use super::ViewContext;
+use super::context::ViewContext;
 use crate::geometry::Pose;
 use crate::gui::command::{CommandSink, ModelCommand};
 use crate::gui::model::{AppState, CaptureStatus};

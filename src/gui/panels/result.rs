@@ -8,19 +8,22 @@ use std::path::PathBuf;
 
 use egui::RichText;
 
-use super::ViewContext;
+use super::context::ViewContext;
 use crate::geometry::Pose;
 use crate::gui::command::{CommandSink, DialogPurpose, ModelCommand, UiCommand};
 use crate::gui::format;
 use crate::gui::jobs::JointResult;
 use crate::gui::model::AppState;
-use crate::gui::widgets::{path_field, wide};
+use crate::gui::widgets::{path_field, wide, TOTAL_SIGMA_LABEL};
 use crate::refine::RefineMode;
 
 pub const RESULT_HEADING: &str = "Result";
 pub const EXPORT_LABEL: &str = "Export result";
-/// The label of the total-uncertainty column.
-pub const TOTAL_SIGMA_LABEL: &str = "total 1σ";
+/// The mode choice's labels.
+pub const LEVEL_LABEL: &str = "level (paper)";
+pub const SIXDOF_LABEL: &str = "6-DoF (tilted target)";
+/// The range-offset checkbox's label.
+pub const ESTIMATE_OFFSETS_LABEL: &str = "estimate range offsets";
 /// Seconds a "copied" confirmation stays.
 const COPIED_FOR_S: f64 = 3.0;
 
@@ -173,12 +176,12 @@ fn mode_ui(ui: &mut egui::Ui, state: &AppState, out: &mut CommandSink) {
         for (m, label, hover) in [
             (
                 RefineMode::Level,
-                super::LEVEL_LABEL,
+                LEVEL_LABEL,
                 "level positioning lidar, horizontal face C: z held, closed form first",
             ),
             (
                 RefineMode::Full6Dof,
-                super::SIXDOF_LABEL,
+                SIXDOF_LABEL,
                 "tilted target placements: all six axes from the rough pose; refused when the placements cannot tell them",
             ),
         ] {
@@ -189,7 +192,7 @@ fn mode_ui(ui: &mut egui::Ui, state: &AppState, out: &mut CommandSink) {
     });
     let mut estimate = state.settings.estimate_range_offsets;
     if ui
-        .checkbox(&mut estimate, super::ESTIMATE_OFFSETS_LABEL)
+        .checkbox(&mut estimate, ESTIMATE_OFFSETS_LABEL)
         .on_hover_text("a constant range offset per lidar as unknowns: well observed with tilted placements (6-DoF), weakly with level ones; otherwise the datasheet's ±30 mm enters the budget")
         .changed()
     {

@@ -5,7 +5,7 @@
 use egui::RichText;
 use nalgebra::Isometry3;
 
-use super::ViewContext;
+use super::context::ViewContext;
 use crate::geometry::Pose;
 use crate::gui::command::{CommandSink, DialogPurpose, ModelCommand, UiCommand};
 use crate::gui::format;

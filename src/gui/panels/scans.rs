@@ -8,8 +8,8 @@ use egui::RichText;
 use egui_plot::{Legend, Plot, PlotPoint};
 use nalgebra::Point2;
 
+use super::context::ViewContext;
 use super::scan_items::{fov_items, points_items, segment_items, window_items};
-use super::ViewContext;
 use crate::assign::{bearing_of, distance_to_ray_m, nearest_segment, Role, RoleWindow};
 use crate::gui::command::{CommandSink, ModelCommand};
 use crate::gui::model::CaptureEntry;

@@ -4,7 +4,7 @@
 
 use egui::Slider;
 
-use super::ViewContext;
+use super::context::ViewContext;
 use crate::gui::command::{CommandSink, ModelCommand};
 use crate::segment::{SegmentMethod, SegmentParams};
 

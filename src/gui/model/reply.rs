@@ -1,0 +1,77 @@
+//! The replies of the model's background jobs (data only; `replies.rs`
+//! applies them). Every reply names what it is about: a capture id, a job
+//! generation, the inputs it was made from.
+
+use std::path::PathBuf;
+use std::sync::Arc;
+
+use nalgebra::Isometry3;
+
+use super::capture::{AnalysisKey, SolveKey};
+use super::joint_state::JointKey;
+use crate::assign::AutoAssignment;
+use crate::gui::command::CaptureId;
+use crate::gui::jobs::{JointResult, Solved, Views};
+use crate::io::capture_dir::LoadedCapture;
+use crate::io::session::Session;
+
+/// A reply from one of the model's jobs.
+#[derive(Debug)]
+pub enum ModelReply {
+    Progress {
+        id: CaptureId,
+        text: String,
+    },
+    Loaded {
+        id: CaptureId,
+        result: Result<Arc<LoadedCapture>, String>,
+        /// A `rough.json` found beside the capture (or in its parent), with where.
+        rough_found: Option<(PathBuf, String)>,
+    },
+    Analysed {
+        id: CaptureId,
+        generation: u64,
+        key: AnalysisKey,
+        views: Option<Arc<Views>>,
+        auto: Result<AutoAssignment, String>,
+    },
+    Solved {
+        id: CaptureId,
+        generation: u64,
+        key: SolveKey,
+        result: Result<Arc<Solved>, String>,
+    },
+    Refined {
+        generation: u64,
+        key: JointKey,
+        result: Result<Arc<JointResult>, String>,
+    },
+    Rough {
+        path: PathBuf,
+        found: Option<String>,
+        result: Result<Isometry3<f64>, String>,
+    },
+    Session {
+        path: PathBuf,
+        result: Result<Session, String>,
+    },
+    AssignmentWritten {
+        id: CaptureId,
+        path: PathBuf,
+        result: Result<(), String>,
+    },
+    /// The result of joint generation `generation` was written (or not).
+    ResultWritten {
+        generation: u64,
+        path: PathBuf,
+        result: Result<(), String>,
+    },
+    SessionWritten {
+        path: PathBuf,
+        result: Result<(), String>,
+    },
+    /// A job failed without a reply of its own kind.
+    Failed {
+        error: String,
+    },
+}
