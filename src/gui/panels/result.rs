@@ -251,7 +251,10 @@ fn pose_ui(ui: &mut egui::Ui, state: &AppState, j: &JointResult) {
         .result
         .sigma_total
         .map(|t| [t.x, t.y, t.z, t.roll, t.pitch, t.yaw]);
-    ui.weak("positioning_from_acquisition, the pose the export writes; \"held\": not determined by these captures, kept with the prior shown");
+    ui.weak("positioning_from_acquisition, the pose the export writes");
+    if r.estimated.iter().any(|e| !e) {
+        ui.weak("\"held\": not determined by these captures, kept with the prior shown");
+    }
     wide(ui, "result_pose_scroll", |ui| {
         pose_grid(ui, r, &values, rough, total)
     });
