@@ -197,9 +197,16 @@ fn scan_plot_ui(
             }
         }
         if !windows.is_empty() {
+            // The box with a margin, widened on one axis to the plot's
+            // aspect so that equal axes never crop it.
+            let (lo, hi) = ([lo[0] - 0.5, lo[1] - 0.5], [hi[0] + 0.5, hi[1] + 0.5]);
+            let centre = [(lo[0] + hi[0]) / 2.0, (lo[1] + hi[1]) / 2.0];
+            let (w, h) = (f64::from(width.max(1.0)), f64::from(height.max(1.0)));
+            let m_per_px = ((hi[0] - lo[0]) / w).max((hi[1] - lo[1]) / h);
+            let (half_x, half_y) = (m_per_px * w / 2.0, m_per_px * h / 2.0);
             plot = plot
-                .default_x_bounds(lo[0] - 0.5, hi[0] + 0.5)
-                .default_y_bounds(lo[1] - 0.5, hi[1] + 0.5);
+                .default_x_bounds(centre[0] - half_x, centre[0] + half_x)
+                .default_y_bounds(centre[1] - half_y, centre[1] + half_y);
         }
     }
     if reset {
