@@ -569,3 +569,47 @@ fn a_restored_session_comes_back_solved_with_its_rough_file() {
         .to_string();
     assert_eq!(field, sample().join("rough.json").display().to_string());
 }
+
+/// Finding 4: the wheel over a plot does not pan it (the page scrolls);
+/// finding 12: copying says so.
+#[test]
+fn the_wheel_does_not_pan_a_plot_and_copying_is_confirmed() {
+    let mut h = loaded_sample();
+    let auto = app(&h).state().captures[0]
+        .auto()
+        .cloned()
+        .unwrap()
+        .unwrap();
+    let lb = auto.acquisition_segments[1];
+    let before = app(&h)
+        .segment_screen_pos(SensorRole::Acquisition, lb)
+        .unwrap();
+    h.hover_at(before);
+    h.step();
+    for _ in 0..5 {
+        h.event(egui::Event::MouseWheel {
+            unit: egui::MouseWheelUnit::Line,
+            delta: egui::vec2(0.0, -3.0),
+            phase: egui::TouchPhase::Move,
+            source: egui::MouseWheelSource::Wheel,
+            modifiers: Default::default(),
+        });
+        h.step();
+    }
+    for _ in 0..20 {
+        h.step();
+    }
+    let after = app(&h)
+        .segment_screen_pos(SensorRole::Acquisition, lb)
+        .unwrap();
+    assert!((after - before).length() < 0.5, "{before:?} -> {after:?}");
+    click(&mut h, "Solve");
+    settle(&mut h);
+    click(&mut h, "Copy 4×4 matrix");
+    // Under the buttons and in the status bar.
+    assert_eq!(
+        h.query_all_by_label("4×4 matrix copied to the clipboard")
+            .count(),
+        2
+    );
+}
