@@ -14,6 +14,9 @@ use crate::scan::SensorRole;
 
 /// Shown when both the checks and the solver accept the assignment.
 pub const PLAUSIBLE_TEXT: &str = "OK: the checks and the solver accept this assignment";
+/// In 6-DoF mode, where the joint solve is the only solver.
+pub const SIXDOF_CHECK_TEXT: &str =
+    "OK for the checks; in 6-DoF mode the joint solve (Result) judges the assignment";
 
 pub struct AssignmentPanel;
 
@@ -234,6 +237,19 @@ fn issues_ui(ui: &mut egui::Ui, state: &AppState, c: &CaptureEntry) {
     }
     if state.rough.is_none() {
         ui.weak("give a rough pose: the solver checks the assignment then");
+        return;
+    }
+    if state.settings.mode == crate::refine::RefineMode::Full6Dof {
+        // The level closed form is not used for tilted targets: its verdict
+        // is a note, the joint solve judges the assignment.
+        if let Some(Err(e)) = state.current_outcome(c).map(|o| &o.result) {
+            ui.weak(format!(
+                "the level closed form refuses this placement (not used in 6-DoF mode): {e}"
+            ));
+        }
+        if c.issues.is_empty() {
+            ui.label(RichText::new(SIXDOF_CHECK_TEXT).color(egui::Color32::from_rgb(60, 170, 80)));
+        }
         return;
     }
     match state.current_outcome(c).map(|o| &o.result) {

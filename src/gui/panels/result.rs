@@ -214,6 +214,9 @@ fn status_ui(ui: &mut egui::Ui, state: &AppState) {
             if let Err(e) = &j.result {
                 ui.label(RichText::new(format!("refused: {e}")).color(ui.visuals().error_fg_color));
                 ui.weak("no result: nothing can be exported");
+                if e.contains("--allow") {
+                    ui.weak("the GUI offers no override: the command line's solve --allow NAME writes such a result anyway, and records it in the file");
+                }
             }
         }
         _ if state.settings.mode == RefineMode::Full6Dof => {
