@@ -44,7 +44,7 @@ fn solved(size: [f32; 2], dark: bool) -> Harness<'static, App> {
                 .state()
                 .captures
                 .iter()
-                .all(|c| app(&h).state().solution(c).is_some())
+                .all(|c| app.state().solution(c).is_some())
         {
             break;
         }
