@@ -17,6 +17,12 @@ fn sample(name: &str) -> String {
 }
 
 fn solve(extra: &[&str]) -> (dual_lidar_calib::io::result_file::ResultFile, String) {
+    let rough = sample("rough.json");
+    solve_sample(&[&["--rough", &rough], extra].concat())
+}
+
+/// `solve` on the three sample placements with `args` (no `--rough` added).
+fn solve_sample(args: &[&str]) -> (dual_lidar_calib::io::result_file::ResultFile, String) {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("result.json");
     let output = Command::new(BIN)
@@ -26,13 +32,8 @@ fn solve(extra: &[&str]) -> (dual_lidar_calib::io::result_file::ResultFile, Stri
             sample("placement_2"),
             sample("placement_3"),
         ])
-        .args([
-            "--rough",
-            &sample("rough.json"),
-            "--out",
-            out.to_str().unwrap(),
-        ])
-        .args(extra)
+        .args(["--out", out.to_str().unwrap()])
+        .args(args)
         .output()
         .unwrap();
     let stdout = String::from_utf8_lossy(&output.stdout).to_string();
@@ -176,32 +177,12 @@ fn tilted_placements_solve_all_six_axes() {
 
 #[test]
 fn rough_pose_is_found_in_the_captures_parent_without_rough_flag() {
-    let dir = tempfile::tempdir().unwrap();
-    let out = dir.path().join("result.json");
-    let output = Command::new(BIN)
-        .arg("solve")
-        .args([
-            sample("placement_1"),
-            sample("placement_2"),
-            sample("placement_3"),
-        ])
-        .arg("--out")
-        .arg(&out)
-        .arg("--no-refine")
-        .output()
-        .unwrap();
-    let stdout = String::from_utf8_lossy(&output.stdout).to_string();
-    assert!(
-        output.status.success(),
-        "{stdout}\n{}",
-        String::from_utf8_lossy(&output.stderr)
-    );
+    let (result, stdout) = solve_sample(&["--no-refine"]);
     let expected = format!(
         "rough pose: {} (found in the captures' parent directory)",
         sample("rough.json")
     );
     assert!(stdout.lines().any(|l| l == expected), "{stdout}");
-    let result = read_result(&out).unwrap();
     assert_eq!(result.inputs.rough_file, Some(sample("rough.json")));
 }
 

@@ -71,18 +71,7 @@ fn clicking_a_segment_and_a_role_button_reassigns_it() {
         .expect("drawn");
     h.hover_at(pos);
     h.step();
-    h.event(egui::Event::PointerButton {
-        pos,
-        button: egui::PointerButton::Primary,
-        pressed: true,
-        modifiers: Default::default(),
-    });
-    h.event(egui::Event::PointerButton {
-        pos,
-        button: egui::PointerButton::Primary,
-        pressed: false,
-        modifiers: Default::default(),
-    });
+    click_at(&mut h, pos);
     h.step();
     h.step();
     let c = &app(&h).state().captures[0];

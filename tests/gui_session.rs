@@ -24,12 +24,7 @@ fn a_session_saves_and_restores_the_whole_state() {
         }),
     );
     settle(&mut h);
-    let lc = app(&h).state().captures[0]
-        .auto()
-        .cloned()
-        .unwrap()
-        .unwrap()
-        .acquisition_segments[2];
+    let lc = first_auto(&h).acquisition_segments[2];
     push(
         &mut h,
         Command::SelectSegment(Some((SensorRole::Acquisition, lc))),
@@ -118,12 +113,7 @@ fn quitting_with_an_unsaved_result_asks_first() {
     click(&mut h, "Solve");
     settle(&mut h);
     assert!(app(&h).state().unsaved_result);
-    h.input_mut()
-        .viewports
-        .entry(egui::ViewportId::ROOT)
-        .or_default()
-        .events
-        .push(egui::ViewportEvent::Close);
+    request_close(&mut h);
     h.step();
     let cancelled = h
         .output()

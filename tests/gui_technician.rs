@@ -221,11 +221,7 @@ fn the_assignment_check_says_what_the_solver_will_say() {
     assert!(h
         .query_by_label(dual_lidar_calib::gui::PLAUSIBLE_TEXT)
         .is_some());
-    let auto = app(&h).state().captures[0]
-        .auto()
-        .cloned()
-        .unwrap()
-        .unwrap();
+    let auto = first_auto(&h);
     let [la, lb, _] = auto.acquisition_segments;
     let views = app(&h).state().captures[0].views().cloned().unwrap();
     let wall = views
@@ -287,11 +283,7 @@ fn the_assignment_check_says_what_the_solver_will_say() {
 #[test]
 fn commands_are_drawn_at_once() {
     let mut h = loaded_sample();
-    let auto = app(&h).state().captures[0]
-        .auto()
-        .cloned()
-        .unwrap()
-        .unwrap();
+    let auto = first_auto(&h);
     let lb = auto.acquisition_segments[1];
     select(&mut h, SensorRole::Acquisition, lb);
     h.run();
@@ -306,12 +298,7 @@ fn commands_are_drawn_at_once() {
     // The quit question appears without a pointer move.
     click(&mut h, "Solve");
     settle(&mut h);
-    h.input_mut()
-        .viewports
-        .entry(egui::ViewportId::ROOT)
-        .or_default()
-        .events
-        .push(egui::ViewportEvent::Close);
+    request_close(&mut h);
     h.run();
     assert!(app(&h).state().unsaved_result);
     assert!(app(&h).quit_dialog_open());
@@ -383,19 +370,7 @@ fn rough_json_beside_the_captures_is_found() {
 /// centre (not under a side panel) and a click on one selects it.
 #[test]
 fn at_1024_by_700_the_target_segments_are_visible_and_clickable() {
-    let options = options(placements(1));
-    let mut h = egui_kittest::Harness::builder()
-        .with_size([1024.0, 700.0])
-        .build_ui_state(
-            move |ui, app: &mut App| {
-                let app = app.get_or_insert_with(|| {
-                    dual_lidar_calib::gui::CalibApp::new(ui.ctx(), options.clone())
-                });
-                app.frame_ui(ui);
-            },
-            None,
-        );
-    h.step();
+    let mut h = harness_sized(options(placements(1)), [1024.0, 700.0]);
     settle(&mut h);
     for _ in 0..5 {
         h.step();
@@ -403,11 +378,7 @@ fn at_1024_by_700_the_target_segments_are_visible_and_clickable() {
     let right_panel = h.get_by_label("Result").rect().min.x;
     let left_panel = h.get_by_label("Captures").rect().max.x;
     let screen = h.ctx.content_rect();
-    let auto = app(&h).state().captures[0]
-        .auto()
-        .cloned()
-        .unwrap()
-        .unwrap();
+    let auto = first_auto(&h);
     let segments = auto
         .positioning_segments
         .iter()
@@ -432,14 +403,7 @@ fn at_1024_by_700_the_target_segments_are_visible_and_clickable() {
         .unwrap();
     h.hover_at(p);
     h.step();
-    for pressed in [true, false] {
-        h.event(egui::Event::PointerButton {
-            pos: p,
-            button: egui::PointerButton::Primary,
-            pressed,
-            modifiers: Default::default(),
-        });
-    }
+    click_at(&mut h, p);
     h.step();
     h.step();
     assert_eq!(
@@ -461,12 +425,7 @@ fn the_segmentation_slider_applies_while_dragging() {
     let start = slider.center();
     h.hover_at(start);
     h.step();
-    h.event(egui::Event::PointerButton {
-        pos: start,
-        button: egui::PointerButton::Primary,
-        pressed: true,
-        modifiers: Default::default(),
-    });
+    pointer_button(&mut h, start, true);
     h.step();
     for dx in [10.0, 20.0, 30.0] {
         h.hover_at(start + egui::vec2(dx, 0.0));
@@ -479,12 +438,7 @@ fn the_segmentation_slider_applies_while_dragging() {
     assert!(now > before, "h0 {before} -> {now} while dragging");
     let analysed = s.captures[0].analysis.as_ref().unwrap().key.segment.h0_m;
     assert_eq!(analysed, now, "segmented with the dragged value");
-    h.event(egui::Event::PointerButton {
-        pos: start + egui::vec2(30.0, 0.0),
-        button: egui::PointerButton::Primary,
-        pressed: false,
-        modifiers: Default::default(),
-    });
+    pointer_button(&mut h, start + egui::vec2(30.0, 0.0), false);
     h.step();
 }
 
@@ -575,11 +529,7 @@ fn a_restored_session_comes_back_solved_with_its_rough_file() {
 #[test]
 fn the_wheel_does_not_pan_a_plot_and_copying_is_confirmed() {
     let mut h = loaded_sample();
-    let auto = app(&h).state().captures[0]
-        .auto()
-        .cloned()
-        .unwrap()
-        .unwrap();
+    let auto = first_auto(&h);
     let lb = auto.acquisition_segments[1];
     let before = app(&h)
         .segment_screen_pos(SensorRole::Acquisition, lb)

@@ -6,6 +6,7 @@
 mod gui;
 mod simulate;
 mod solve;
+mod summary;
 
 use clap::{Parser, Subcommand};
 

@@ -37,6 +37,12 @@ impl Pose {
         }
     }
 
+    /// `[x, y, z, roll, pitch, yaw]` (m, rad).
+    pub fn to_vector(&self) -> [f64; 6] {
+        let ([x, y, z], [r, p, w]) = (self.xyz_m, self.rpy_rad);
+        [x, y, z, r, p, w]
+    }
+
     /// Quaternion as `[x, y, z, w]` (the ROS order).
     pub fn quaternion_xyzw(&self) -> [f64; 4] {
         let q = self.to_isometry().rotation;

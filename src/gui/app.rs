@@ -187,15 +187,14 @@ impl CalibApp {
         }
         self.apply_queued();
         let mut sink = CommandSink::default();
-        let recent = self
+        let recent: &[PathBuf] = self
             .config
             .as_ref()
-            .map(|c| c.config.recent_captures.clone())
-            .unwrap_or_default();
+            .map_or(&[], |c| &c.config.recent_captures);
         let cx = ViewContext {
             state: &self.model.state,
             busy: self.model.busy() + self.jobs.busy(),
-            recent: &recent,
+            recent,
             dark: self.dark,
             frame_ms: self.show_frame_time.then_some(self.frame_ms),
         };

@@ -46,14 +46,7 @@ pub fn from_display(k: usize, shown: f64) -> f64 {
 
 /// The six pose values in display units.
 pub fn pose_display(pose: &Pose) -> [f64; 6] {
-    let v = [
-        pose.xyz_m[0],
-        pose.xyz_m[1],
-        pose.xyz_m[2],
-        pose.rpy_rad[0],
-        pose.rpy_rad[1],
-        pose.rpy_rad[2],
-    ];
+    let v = pose.to_vector();
     std::array::from_fn(|k| to_display(k, v[k]))
 }
 

@@ -5,6 +5,7 @@ pub mod atomic;
 pub mod capture_dir;
 pub mod result_budget;
 pub mod result_file;
+mod result_refined;
 pub mod rough;
 pub mod rough_discovery;
 pub mod session;

@@ -123,15 +123,7 @@ pub fn isometry(v: &[f64; 6]) -> Isometry3<f64> {
 
 /// An isometry as `[x, y, z, roll, pitch, yaw]`.
 pub fn pose_vector(iso: &Isometry3<f64>) -> [f64; 6] {
-    let p = Pose::from_isometry(iso);
-    [
-        p.xyz_m[0],
-        p.xyz_m[1],
-        p.xyz_m[2],
-        p.rpy_rad[0],
-        p.rpy_rad[1],
-        p.rpy_rad[2],
-    ]
+    Pose::from_isometry(iso).to_vector()
 }
 
 /// The predicted range of a beam of `sensor` at `bearing_rad` to `face`;

@@ -25,15 +25,18 @@ pub fn options(captures: Vec<PathBuf>) -> AppOptions {
 pub type App = Option<CalibApp>;
 
 pub fn harness(options: AppOptions) -> Harness<'static, App> {
-    let mut h = Harness::builder()
-        .with_size([1280.0, 800.0])
-        .build_ui_state(
-            move |ui, app: &mut App| {
-                let app = app.get_or_insert_with(|| CalibApp::new(ui.ctx(), options.clone()));
-                app.frame_ui(ui);
-            },
-            None,
-        );
+    harness_sized(options, [1280.0, 800.0])
+}
+
+/// The app in a window of `size` points, after its first frame.
+pub fn harness_sized(options: AppOptions, size: [f32; 2]) -> Harness<'static, App> {
+    let mut h = Harness::builder().with_size(size).build_ui_state(
+        move |ui, app: &mut App| {
+            let app = app.get_or_insert_with(|| CalibApp::new(ui.ctx(), options.clone()));
+            app.frame_ui(ui);
+        },
+        None,
+    );
     h.step();
     h
 }
@@ -118,4 +121,39 @@ pub fn core_calibrate(
         .expect("calibrate")
         .refinement
         .expect("refined")
+}
+
+/// The automatic assignment of the first capture.
+pub fn first_auto(h: &Harness<'static, App>) -> dual_lidar_calib::assign::AutoAssignment {
+    app(h).state().captures[0]
+        .auto()
+        .cloned()
+        .expect("analysed")
+        .expect("an automatic assignment")
+}
+
+/// Presses or releases the primary button at `pos`.
+pub fn pointer_button(h: &mut Harness<'static, App>, pos: egui::Pos2, pressed: bool) {
+    h.event(egui::Event::PointerButton {
+        pos,
+        button: egui::PointerButton::Primary,
+        pressed,
+        modifiers: Default::default(),
+    });
+}
+
+/// A pointer click at `pos` (press and release in one frame).
+pub fn click_at(h: &mut Harness<'static, App>, pos: egui::Pos2) {
+    pointer_button(h, pos, true);
+    pointer_button(h, pos, false);
+}
+
+/// The window manager asks the window to close.
+pub fn request_close(h: &mut Harness<'static, App>) {
+    h.input_mut()
+        .viewports
+        .entry(egui::ViewportId::ROOT)
+        .or_default()
+        .events
+        .push(egui::ViewportEvent::Close);
 }

@@ -39,10 +39,7 @@ impl JointPanel {
 
 fn sigma_ui(ui: &mut egui::Ui, j: &JointResult) {
     let r = &j.refinement;
-    let total = j
-        .result
-        .sigma_total
-        .map(|t| [t.x, t.y, t.z, t.roll, t.pitch, t.yaw]);
+    let total = j.result.sigma_total.map(|t| t.to_array());
     egui::Grid::new("joint_sigma")
         .num_columns(3)
         .striped(true)

@@ -15,7 +15,7 @@ use crate::gui::format;
 use crate::gui::jobs::JointResult;
 use crate::gui::model::AppState;
 use crate::gui::widgets::{path_field, wide, TOTAL_SIGMA_LABEL};
-use crate::refine::RefineMode;
+use crate::refine::{pose_vector, RefineMode};
 
 pub const RESULT_HEADING: &str = "Result";
 pub const EXPORT_LABEL: &str = "Export result";
@@ -230,30 +230,9 @@ fn status_ui(ui: &mut egui::Ui, state: &AppState) {
 
 fn pose_ui(ui: &mut egui::Ui, state: &AppState, j: &JointResult) {
     let r = &j.refinement;
-    let p = Pose::from_isometry(&r.positioning_from_acquisition);
-    let values = [
-        p.xyz_m[0],
-        p.xyz_m[1],
-        p.xyz_m[2],
-        p.rpy_rad[0],
-        p.rpy_rad[1],
-        p.rpy_rad[2],
-    ];
-    let rough = state.rough.map(|q| {
-        let q = Pose::from_isometry(&q);
-        [
-            q.xyz_m[0],
-            q.xyz_m[1],
-            q.xyz_m[2],
-            q.rpy_rad[0],
-            q.rpy_rad[1],
-            q.rpy_rad[2],
-        ]
-    });
-    let total = j
-        .result
-        .sigma_total
-        .map(|t| [t.x, t.y, t.z, t.roll, t.pitch, t.yaw]);
+    let values = pose_vector(&r.positioning_from_acquisition);
+    let rough = state.rough.map(|q| pose_vector(&q));
+    let total = j.result.sigma_total.map(|t| t.to_array());
     ui.weak("positioning_from_acquisition, the pose the export writes");
     if r.estimated.iter().any(|e| !e) {
         ui.weak("\"held\": not determined by these captures, kept with the prior shown");
