@@ -9,9 +9,11 @@
 
 pub mod advise;
 pub mod assign;
+pub mod bag;
 pub mod calibrate;
 pub mod error;
 pub mod evaluate;
+pub mod export;
 pub mod geometry;
 #[cfg(feature = "gui")]
 pub mod gui;
