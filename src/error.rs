@@ -25,6 +25,9 @@ pub enum Error {
     /// The geometry does not determine a trustworthy answer.
     #[error("rejected: {0}")]
     Rejected(String),
+    /// The user cancelled a long job (an import, a scan of a bag).
+    #[error("cancelled")]
+    Cancelled,
 }
 
 impl Error {

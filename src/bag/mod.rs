@@ -6,7 +6,17 @@
 //! visitor with each message of the topics asked for, one chunk (or row) in
 //! memory at a time, so a 2 GB bag needs megabytes, not gigabytes.
 
+pub mod import;
+pub mod laserscan;
+pub mod mcap_bag;
+pub mod open;
 pub mod ros1;
+pub mod sqlite_bag;
+pub mod still;
+pub mod write;
+
+pub use laserscan::LaserScanMsg;
+pub use open::open_bag;
 
 use std::ops::ControlFlow;
 use std::path::Path;

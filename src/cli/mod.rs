@@ -2,6 +2,7 @@
 //! the core (`calibrate` for `solve`, the same entry point the GUI uses),
 //! prints; no numerics here.
 
+mod bag;
 #[cfg(feature = "gui")]
 mod gui;
 mod simulate;
@@ -25,6 +26,11 @@ pub enum Command {
     Solve(solve::SolveArgs),
     /// Simulate the rig and write capture directories with known truth.
     Simulate(simulate::SimulateArgs),
+    /// List a ROS bag's LaserScan topics: messages, rate, frame id, beams, time span.
+    Topics(bag::TopicsArgs),
+    /// Turn a window of two LaserScan topics of a ROS bag into a capture
+    /// directory, or (without --from/--to) every still window into one each.
+    Import(bag::ImportArgs),
     /// Open the desktop GUI (the default without a subcommand).
     #[cfg(feature = "gui")]
     Gui(gui::GuiArgs),
@@ -34,6 +40,8 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Some(Command::Solve(args)) => solve::run(args),
         Some(Command::Simulate(args)) => simulate::run(args),
+        Some(Command::Topics(args)) => bag::run_topics(args),
+        Some(Command::Import(args)) => bag::run_import(args),
         #[cfg(feature = "gui")]
         Some(Command::Gui(args)) => gui::run(args),
         #[cfg(feature = "gui")]

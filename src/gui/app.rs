@@ -275,6 +275,7 @@ impl CalibApp {
                 self.ctx.send_viewport_cmd(egui::ViewportCommand::Close);
             }
             UiCommand::CancelQuit => self.panels.quit.open = false,
+            UiCommand::ShowBagWindow => self.panels.bag.open = true,
         }
     }
 

@@ -27,6 +27,39 @@ pub enum DialogPurpose {
     OpenSession,
     SaveSession,
     ExportResult,
+    /// A ROS bag file (a rosbag2 directory is typed or picked as a folder).
+    BagFile,
+    BagFolder,
+    /// Where imported windows are written.
+    BagOutDir,
+}
+
+/// A change to the open ROS bag.
+#[derive(Debug, Clone, PartialEq)]
+pub enum BagCommand {
+    /// Open a bag (file or rosbag2 directory) and read its topics.
+    Open(PathBuf),
+    /// Use these topics for the two lidars (finds the still windows again).
+    SetTopics(crate::bag::import::TopicPair),
+    /// Find the still windows again (same topics).
+    Scan,
+    /// Change window `index` (log time, ns).
+    SetWindow {
+        index: usize,
+        from_ns: u64,
+        to_ns: u64,
+    },
+    /// Tick or untick window `index` for the import.
+    UseWindow(usize, bool),
+    /// Add a window by hand (log time, ns).
+    AddWindow { from_ns: u64, to_ns: u64 },
+    RemoveWindow(usize),
+    /// Write the ticked windows as capture directories under `out` and load them.
+    Import { out: PathBuf },
+    /// Stop the running bag job.
+    Cancel,
+    /// Close the bag.
+    Close,
 }
 
 /// A change to the model.
@@ -72,6 +105,8 @@ pub enum ModelCommand {
     ExportResult(PathBuf),
     SaveSession(PathBuf),
     LoadSession(PathBuf),
+    /// Something about the open ROS bag.
+    Bag(BagCommand),
 }
 
 /// A change to what the window shows.
@@ -85,6 +120,8 @@ pub enum UiCommand {
         what: &'static str,
     },
     SetDark(bool),
+    /// Show the ROS bag window.
+    ShowBagWindow,
     /// The operator confirmed quitting with an unexported result.
     QuitAnyway,
     CancelQuit,

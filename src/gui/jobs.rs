@@ -249,3 +249,4 @@ fn judge_views(faces: &[&FacePoints], rough: &Isometry3<f64>, r: &Refinement) ->
         })
         .collect()
 }
+

@@ -5,6 +5,7 @@
 //! ARCHITECTURE.md for the module table and the flow of a command.
 
 mod app;
+pub mod bag_jobs;
 pub mod command;
 pub mod config;
 mod dialogs;

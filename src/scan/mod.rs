@@ -103,6 +103,15 @@ pub struct Scan {
 }
 
 impl Scan {
+    /// A scan of `role` with no frames yet (for readers that add frames as they come).
+    pub fn empty(role: SensorRole) -> Scan {
+        Scan {
+            sensor: Some(role),
+            model: None,
+            frames: Vec::new(),
+        }
+    }
+
     /// The scan with every frame in this crate's convention (positive
     /// bearing step, beam 0 at the smallest bearing; see
     /// [`ScanFrame::normalise`]). The file readers call it before

@@ -24,6 +24,7 @@ impl Model {
             ModelCommand::LoadCapture(source) => {
                 self.load_capture(source, None, None);
             }
+            ModelCommand::Bag(command) => self.apply_bag(command),
             ModelCommand::RemoveCapture(id) => {
                 s.captures.retain(|c| c.id != id);
                 if s.selected == Some(id) {

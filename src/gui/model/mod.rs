@@ -4,6 +4,8 @@
 //! jobs, applies [`ModelCommand`]s and takes [`ModelReply`]s. No egui here.
 
 mod apply;
+mod bag;
+mod bag_state;
 mod capture;
 mod joint;
 mod joint_state;
@@ -21,7 +23,8 @@ pub use capture::{
     SolveOutcome,
 };
 pub use joint_state::{Joint, JointKey, LeftOut};
-pub use reply::ModelReply;
+pub use bag_state::{guess_topics, BagJob, BagJobKind, BagState, BagWindow};
+pub use reply::{BagReply, ModelReply};
 
 use super::command::{CaptureId, ModelCommand};
 use super::jobs::{JointResult, Solved};
@@ -77,6 +80,8 @@ pub struct AppState {
     pub rough_pending: bool,
     /// When the operator last pressed Solve (the joint result says how long it took).
     pub solve_pressed: Option<std::time::Instant>,
+    /// The open ROS bag.
+    pub bag: BagState,
 }
 
 impl Default for AppState {
@@ -98,6 +103,7 @@ impl Default for AppState {
             solve_on_load: false,
             rough_pending: false,
             solve_pressed: None,
+            bag: BagState::default(),
         }
     }
 }

@@ -17,6 +17,7 @@ impl Model {
     pub(super) fn handle(&mut self, reply: ModelReply) {
         let s = &mut self.state;
         match reply {
+            ModelReply::Bag { generation, reply } => self.handle_bag(generation, reply),
             ModelReply::Progress { id, text } => {
                 if let Some(c) = s.capture_mut(id) {
                     if matches!(c.load, LoadState::Loading(_)) {

@@ -70,8 +70,28 @@ pub enum ModelReply {
         path: PathBuf,
         result: Result<(), String>,
     },
+    /// A bag job's progress or outcome (`generation`: the bag job it answers).
+    Bag {
+        generation: u64,
+        reply: BagReply,
+    },
     /// A job failed without a reply of its own kind.
     Failed {
         error: String,
     },
+}
+
+/// What a bag job sends.
+#[derive(Debug)]
+pub enum BagReply {
+    /// Fraction done.
+    Progress(f64),
+    Opened(Result<Arc<crate::bag::import::BagSummary>, String>),
+    Scanned {
+        topics: crate::bag::import::TopicPair,
+        result: Result<Arc<crate::bag::import::Timeline>, String>,
+    },
+    Imported(Result<Vec<crate::bag::import::ImportedWindow>, String>),
+    /// The job panicked or could not start.
+    Failed(String),
 }

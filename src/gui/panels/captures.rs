@@ -57,6 +57,13 @@ impl CapturesPanel {
                 out.push(UiCommand::Dialog(DialogPurpose::CaptureDir));
             }
         });
+        if ui
+            .button("From a ROS bag…")
+            .on_hover_text("ROS 1 .bag, ROS 2 MCAP or SQLite3: find the still windows, import them as placements")
+            .clicked()
+        {
+            out.push(UiCommand::ShowBagWindow);
+        }
         self.pair_ui(ui, out);
         if !cx.recent.is_empty() {
             egui::CollapsingHeader::new("Recent captures")

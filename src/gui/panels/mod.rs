@@ -6,6 +6,7 @@
 //! vertically (text wraps); wide tables scroll sideways on their own.
 
 mod assignment;
+mod bag;
 mod captures;
 mod context;
 mod joint;
@@ -22,6 +23,7 @@ mod session;
 use std::path::PathBuf;
 
 pub use assignment::PLAUSIBLE_TEXT;
+pub use bag::{default_out_dir, BAG_WINDOW_TITLE, IMPORT_LABEL};
 pub use context::ViewContext;
 pub use judge::JudgeMode;
 pub use result::{
@@ -55,6 +57,7 @@ pub struct Panels {
     pub joint: joint::JointPanel,
     pub result: result::ResultPanel,
     pub judge: judge::JudgePanel,
+    pub bag: bag::BagPanel,
 }
 
 impl Default for Panels {
@@ -73,6 +76,7 @@ impl Default for Panels {
             joint: joint::JointPanel,
             result: result::ResultPanel::default(),
             judge: judge::JudgePanel::default(),
+            bag: bag::BagPanel::default(),
         }
     }
 }
@@ -130,6 +134,7 @@ impl Panels {
                 CentralTab::Judge => self.judge.ui(ui, cx),
             }
         });
+        self.bag.ui(ui.ctx(), cx, out);
         self.quit.ui(ui.ctx(), cx, &self.result.export_path, out);
     }
 
@@ -165,6 +170,15 @@ impl Panels {
             DialogPurpose::SaveSession => {
                 self.session.path = text;
                 Some(ModelCommand::SaveSession(path))
+            }
+            DialogPurpose::BagFile | DialogPurpose::BagFolder => {
+                self.bag.path = text;
+                self.bag.open = true;
+                Some(ModelCommand::Bag(crate::gui::command::BagCommand::Open(path)))
+            }
+            DialogPurpose::BagOutDir => {
+                self.bag.out_dir = text;
+                None
             }
             DialogPurpose::ExportResult => {
                 self.result.export_path = text;

@@ -1,0 +1,578 @@
+//! From a bag to captures: the LaserScan topics it holds, the timeline of
+//! two chosen topics with the windows in which the rig stood still, and the
+//! frames of a window as a capture directory like any other. The CLI
+//! (`topics`, `import`) and the GUI's bag panel call these same functions.
+
+use std::collections::BTreeMap;
+use std::ops::ControlFlow;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use serde::Serialize;
+
+use super::still::{still_windows, StillDetector, StillParams, StillWindow, TimelinePoint};
+use super::{BagReader, LaserScanMsg, ReadFilter, TopicInfo};
+use crate::scan::{check_static, Capture, Scan, SensorRole, StaticReport};
+use crate::{Error, Result};
+
+/// Progress and cancellation of a long read.
+pub struct Control<'a> {
+    /// Called with the fraction done (0..=1, by log time through the bag).
+    pub progress: Box<dyn FnMut(f64) + 'a>,
+    pub cancel: Option<&'a AtomicBool>,
+}
+
+impl<'a> Control<'a> {
+    /// No progress shown, no cancelling.
+    pub fn none() -> Control<'static> {
+        Control {
+            progress: Box::new(|_| {}),
+            cancel: None,
+        }
+    }
+
+    /// Progress to `progress`, cancelled when `cancel` is set.
+    pub fn new(progress: impl FnMut(f64) + 'a, cancel: Option<&'a AtomicBool>) -> Control<'a> {
+        Control {
+            progress: Box::new(progress),
+            cancel,
+        }
+    }
+
+    fn cancelled(&self) -> bool {
+        self.cancel.is_some_and(|c| c.load(Ordering::Relaxed))
+    }
+}
+
+/// Runs `read` with progress by log time and cancellation; cancelled → `Error::Cancelled`.
+fn read_with(
+    bag: &mut dyn BagReader,
+    filter: &ReadFilter,
+    control: &mut Control<'_>,
+    visit: &mut dyn FnMut(super::RawMessage<'_>) -> Result<()>,
+) -> Result<()> {
+    let span = bag.time_span_ns();
+    let mut failure: Option<Error> = None;
+    let mut cancelled = false;
+    let mut seen = 0u64;
+    bag.read(filter, &mut |m| {
+        seen += 1;
+        if seen % 64 == 0 {
+            if control.cancelled() {
+                cancelled = true;
+                return ControlFlow::Break(());
+            }
+            if let Some((a, b)) = span {
+                if b > a {
+                    (control.progress)(
+                        (m.log_time_ns.saturating_sub(a) as f64 / (b - a) as f64).clamp(0.0, 1.0),
+                    );
+                }
+            }
+        }
+        match visit(m) {
+            Ok(()) => ControlFlow::Continue(()),
+            Err(e) => {
+                failure = Some(e);
+                ControlFlow::Break(())
+            }
+        }
+    })?;
+    if cancelled {
+        return Err(Error::Cancelled);
+    }
+    if let Some(e) = failure {
+        return Err(e);
+    }
+    (control.progress)(1.0);
+    Ok(())
+}
+
+fn decode(bag_path: &Path, topic: &TopicInfo, m: &super::RawMessage<'_>) -> Result<LaserScanMsg> {
+    LaserScanMsg::decode(m.data, topic.encoding).map_err(|e| {
+        Error::format(
+            bag_path,
+            format!(
+                "{}: message at {} ns: {e}",
+                topic.name, m.log_time_ns
+            ),
+        )
+    })
+}
+
+/// One LaserScan topic as the bag holds it.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TopicSummary {
+    pub name: String,
+    pub message_type: String,
+    pub messages: u64,
+    /// Messages per second over the topic's span.
+    pub rate_hz: Option<f64>,
+    pub frame_id: String,
+    /// Fewest and most beams of a message.
+    pub beams: (usize, usize),
+    pub angle_min_rad: f64,
+    pub angle_max_rad: f64,
+    /// First and last log time (ns since the epoch).
+    pub first_ns: u64,
+    pub last_ns: u64,
+}
+
+/// What `topics` prints: every LaserScan topic, the others by name.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct BagSummary {
+    pub path: PathBuf,
+    pub format: String,
+    pub start_ns: Option<u64>,
+    pub end_ns: Option<u64>,
+    pub laser_scans: Vec<TopicSummary>,
+    /// Other topics: name, type, count.
+    pub other_topics: Vec<(String, String, Option<u64>)>,
+    pub warnings: Vec<String>,
+}
+
+/// Reads every LaserScan message once and summarises each topic.
+pub fn summarise(bag: &mut dyn BagReader, control: &mut Control<'_>) -> Result<BagSummary> {
+    let scans: Vec<TopicInfo> = bag
+        .topics()
+        .iter()
+        .filter(|t| t.is_laser_scan())
+        .cloned()
+        .collect();
+    let other_topics = bag
+        .topics()
+        .iter()
+        .filter(|t| !t.is_laser_scan())
+        .map(|t| (t.name.clone(), t.message_type.clone(), t.message_count))
+        .collect();
+    let path = bag.path().to_path_buf();
+    let mut acc: BTreeMap<String, TopicSummary> = BTreeMap::new();
+    if !scans.is_empty() {
+        let filter = ReadFilter {
+            topics: scans.iter().map(|t| t.name.clone()).collect(),
+            window_ns: None,
+        };
+        read_with(bag, &filter, control, &mut |m| {
+            let Some(topic) = scans.iter().find(|t| t.name == m.topic) else {
+                return Ok(());
+            };
+            let msg = decode(&path, topic, &m)?;
+            let n = msg.ranges.len();
+            let s = acc.entry(topic.name.clone()).or_insert(TopicSummary {
+                name: topic.name.clone(),
+                message_type: topic.message_type.clone(),
+                messages: 0,
+                rate_hz: None,
+                frame_id: msg.frame_id.clone(),
+                beams: (n, n),
+                angle_min_rad: f64::from(msg.angle_min),
+                angle_max_rad: f64::from(msg.angle_max),
+                first_ns: m.log_time_ns,
+                last_ns: m.log_time_ns,
+            });
+            s.messages += 1;
+            s.beams = (s.beams.0.min(n), s.beams.1.max(n));
+            s.first_ns = s.first_ns.min(m.log_time_ns);
+            s.last_ns = s.last_ns.max(m.log_time_ns);
+            Ok(())
+        })?;
+    }
+    let mut laser_scans: Vec<TopicSummary> = acc.into_values().collect();
+    for s in &mut laser_scans {
+        let span = (s.last_ns - s.first_ns) as f64 * 1e-9;
+        s.rate_hz = (s.messages > 1 && span > 0.0).then(|| (s.messages - 1) as f64 / span);
+    }
+    for t in &scans {
+        if !laser_scans.iter().any(|s| s.name == t.name) {
+            laser_scans.push(TopicSummary {
+                name: t.name.clone(),
+                message_type: t.message_type.clone(),
+                messages: 0,
+                rate_hz: None,
+                frame_id: String::new(),
+                beams: (0, 0),
+                angle_min_rad: f64::NAN,
+                angle_max_rad: f64::NAN,
+                first_ns: 0,
+                last_ns: 0,
+            });
+        }
+    }
+    let span = bag.time_span_ns();
+    Ok(BagSummary {
+        path,
+        format: bag.format().name().to_string(),
+        start_ns: span.map(|s| s.0),
+        end_ns: span.map(|s| s.1),
+        laser_scans,
+        other_topics,
+        warnings: bag.warnings(),
+    })
+}
+
+/// The two topics that become a capture's scans.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
+pub struct TopicPair {
+    pub positioning: String,
+    pub acquisition: String,
+}
+
+fn topic_info(bag: &dyn BagReader, name: &str, role: SensorRole) -> Result<TopicInfo> {
+    let topic = bag.topics().iter().find(|t| t.name == name).ok_or_else(|| {
+        let scans: Vec<&str> = bag
+            .topics()
+            .iter()
+            .filter(|t| t.is_laser_scan())
+            .map(|t| t.name.as_str())
+            .collect();
+        Error::format(
+            bag.path(),
+            format!(
+                "no topic {name} (for the {role} lidar); LaserScan topics: {}",
+                if scans.is_empty() {
+                    "none".to_string()
+                } else {
+                    scans.join(", ")
+                }
+            ),
+        )
+    })?;
+    if !topic.is_laser_scan() {
+        return Err(Error::format(
+            bag.path(),
+            format!(
+                "topic {name} carries {}, not sensor_msgs/LaserScan",
+                topic.message_type
+            ),
+        ));
+    }
+    Ok(topic.clone())
+}
+
+/// One topic's timeline.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TopicTimeline {
+    pub topic: String,
+    pub points: Vec<TimelinePoint>,
+    /// σ of a beam's range measured from consecutive frames (m).
+    pub noise_m: f64,
+}
+
+/// Both topics' timelines and the still windows found.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Timeline {
+    /// The bag's first log time (ns): times are shown from here.
+    pub start_ns: u64,
+    pub end_ns: u64,
+    pub positioning: TopicTimeline,
+    pub acquisition: TopicTimeline,
+    pub windows: Vec<StillWindow>,
+}
+
+/// One pass over both topics: the timeline and the still windows.
+pub fn timeline(
+    bag: &mut dyn BagReader,
+    topics: &TopicPair,
+    params: &StillParams,
+    control: &mut Control<'_>,
+) -> Result<Timeline> {
+    let p_info = topic_info(bag, &topics.positioning, SensorRole::Positioning)?;
+    let a_info = topic_info(bag, &topics.acquisition, SensorRole::Acquisition)?;
+    let path = bag.path().to_path_buf();
+    let mut p = StillDetector::new(*params);
+    let mut a = StillDetector::new(*params);
+    let mut first = u64::MAX;
+    let mut last = 0u64;
+    let filter = ReadFilter {
+        topics: vec![p_info.name.clone(), a_info.name.clone()],
+        window_ns: None,
+    };
+    read_with(bag, &filter, control, &mut |m| {
+        let (info, det) = if m.topic == p_info.name {
+            (&p_info, &mut p)
+        } else {
+            (&a_info, &mut a)
+        };
+        let msg = decode(&path, info, &m)?;
+        let frame = msg.to_frame(0.0);
+        let ranges: Vec<f64> = (0..frame.ranges_m.len())
+            .map(|i| frame.valid_range_m(i).unwrap_or(f64::NAN))
+            .collect();
+        det.push(m.log_time_ns, &ranges);
+        first = first.min(m.log_time_ns);
+        last = last.max(m.log_time_ns);
+        Ok(())
+    })?;
+    let (p_points, p_runs, p_noise) = p.finish();
+    let (a_points, a_runs, a_noise) = a.finish();
+    if p_points.is_empty() || a_points.is_empty() {
+        let empty = if p_points.is_empty() {
+            &p_info.name
+        } else {
+            &a_info.name
+        };
+        return Err(Error::format(&path, format!("topic {empty} has no messages")));
+    }
+    let windows = still_windows((&p_runs, &p_points), (&a_runs, &a_points), params);
+    let span = bag.time_span_ns().unwrap_or((first, last));
+    Ok(Timeline {
+        start_ns: span.0.min(first),
+        end_ns: span.1.max(last),
+        positioning: TopicTimeline {
+            topic: p_info.name,
+            points: p_points,
+            noise_m: p_noise,
+        },
+        acquisition: TopicTimeline {
+            topic: a_info.name,
+            points: a_points,
+            noise_m: a_noise,
+        },
+        windows,
+    })
+}
+
+/// Where a bag capture came from (written as `source.json`).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct BagSource {
+    pub bag: PathBuf,
+    pub format: String,
+    pub topics: TopicPair,
+    /// The window in log time (ns since the epoch) and from the bag's start (s).
+    pub from_ns: u64,
+    pub to_ns: u64,
+    pub from_s: f64,
+    pub to_s: f64,
+    pub frame_ids: (String, String),
+    pub frames: (usize, usize),
+    /// Frames left out beyond `max_frames` per topic.
+    pub frames_left_out: (usize, usize),
+    pub software: String,
+}
+
+/// A window of a bag read as a capture.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BagCapture {
+    pub capture: Capture,
+    pub source: BagSource,
+    /// The core's static check on every beam of each scan.
+    pub static_reports: (StaticReport, StaticReport),
+}
+
+impl BagCapture {
+    /// One line: the window, frames per lidar, the static check of each.
+    pub fn summary(&self) -> String {
+        let s = &self.source;
+        format!(
+            "{:.3} s .. {:.3} s: {} + {} frames{}; positioning {}; acquisition {}",
+            s.from_s,
+            s.to_s,
+            s.frames.0,
+            s.frames.1,
+            if s.frames_left_out != (0, 0) {
+                format!(
+                    " ({} + {} more left out by the frame limit)",
+                    s.frames_left_out.0, s.frames_left_out.1
+                )
+            } else {
+                String::new()
+            },
+            self.static_reports.0.summary(),
+            self.static_reports.1.summary()
+        )
+    }
+
+    /// Whether both scans passed the static check.
+    pub fn is_static(&self) -> bool {
+        self.static_reports.0.is_static && self.static_reports.1.is_static
+    }
+}
+
+/// Reads the frames of both topics logged in `[from_ns, to_ns]` (at most
+/// `max_frames` per topic, the first ones) as one capture.
+pub fn read_window(
+    bag: &mut dyn BagReader,
+    topics: &TopicPair,
+    (from_ns, to_ns): (u64, u64),
+    max_frames: usize,
+    control: &mut Control<'_>,
+) -> Result<BagCapture> {
+    let p_info = topic_info(bag, &topics.positioning, SensorRole::Positioning)?;
+    let a_info = topic_info(bag, &topics.acquisition, SensorRole::Acquisition)?;
+    let path = bag.path().to_path_buf();
+    let mut scans = [Scan::empty(SensorRole::Positioning), Scan::empty(SensorRole::Acquisition)];
+    let mut frame_ids = [String::new(), String::new()];
+    let mut left_out = [0usize; 2];
+    let filter = ReadFilter {
+        topics: vec![p_info.name.clone(), a_info.name.clone()],
+        window_ns: Some((from_ns, to_ns)),
+    };
+    read_with(bag, &filter, control, &mut |m| {
+        let (k, info) = if m.topic == p_info.name {
+            (0, &p_info)
+        } else {
+            (1, &a_info)
+        };
+        if scans[k].frames.len() >= max_frames {
+            left_out[k] += 1;
+            return Ok(());
+        }
+        let msg = decode(&path, info, &m)?;
+        if frame_ids[k].is_empty() {
+            frame_ids[k] = msg.frame_id.clone();
+        }
+        scans[k].frames.push(msg.to_frame(msg.stamp_s_or(m.log_time_ns)));
+        Ok(())
+    })?;
+    let [positioning, acquisition] = scans;
+    let start = bag.time_span_ns().map_or(from_ns, |s| s.0);
+    for (scan, info) in [(&positioning, &p_info), (&acquisition, &a_info)] {
+        if scan.frames.is_empty() {
+            return Err(Error::format(
+                &path,
+                format!(
+                    "topic {} has no messages between {:.3} s and {:.3} s",
+                    info.name,
+                    seconds_from(start, from_ns),
+                    seconds_from(start, to_ns)
+                ),
+            ));
+        }
+        scan.validate().map_err(|e| {
+            Error::format(&path, format!("topic {}: {e}", info.name))
+        })?;
+    }
+    let all = |s: &Scan| (0..s.frames[0].ranges_m.len()).collect::<Vec<_>>();
+    let static_reports = (
+        check_static(&positioning, &all(&positioning)),
+        check_static(&acquisition, &all(&acquisition)),
+    );
+    let frames = (positioning.frames.len(), acquisition.frames.len());
+    Ok(BagCapture {
+        capture: Capture {
+            positioning,
+            acquisition,
+        },
+        source: BagSource {
+            bag: path,
+            format: bag.format().name().to_string(),
+            topics: topics.clone(),
+            from_ns,
+            to_ns,
+            from_s: seconds_from(start, from_ns),
+            to_s: seconds_from(start, to_ns),
+            frame_ids: (frame_ids[0].clone(), frame_ids[1].clone()),
+            frames,
+            frames_left_out: (left_out[0], left_out[1]),
+            software: format!("{} {}", env!("CARGO_PKG_NAME"), env!("CARGO_PKG_VERSION")),
+        },
+        static_reports,
+    })
+}
+
+fn seconds_from(start_ns: u64, t_ns: u64) -> f64 {
+    (t_ns as i128 - start_ns as i128) as f64 * 1e-9
+}
+
+/// Name of the provenance file in a capture directory imported from a bag.
+pub const SOURCE_FILE: &str = "source.json";
+
+/// Writes the capture as a capture directory: `positioning.json`,
+/// `acquisition.json` (each written atomically) and `source.json`.
+pub fn write_capture_dir(dir: &Path, capture: &BagCapture) -> Result<()> {
+    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+    crate::scan::json::write_scan_json(&dir.join("positioning.json"), &capture.capture.positioning)?;
+    crate::scan::json::write_scan_json(&dir.join("acquisition.json"), &capture.capture.acquisition)?;
+    let source = serde_json::json!({
+        "source": capture.source,
+        "static_check": {
+            "positioning": capture.static_reports.0.summary(),
+            "acquisition": capture.static_reports.1.summary(),
+        }
+    });
+    let text = serde_json::to_string_pretty(&source)
+        .map_err(|e| Error::InvalidInput(format!("source.json: {e}")))?;
+    crate::io::write_atomic(&dir.join(SOURCE_FILE), text.as_bytes())
+}
+
+/// One window's fate in [`import_windows`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct ImportedWindow {
+    pub window: (u64, u64),
+    /// The capture directory written, or `None` when the window was skipped.
+    pub dir: Option<PathBuf>,
+    /// One line: frames, span, the static check (and why it was skipped).
+    pub summary: String,
+}
+
+/// Writes each window as `out/window_<k>` (k from 1), skipping windows that
+/// fail the static check unless `keep_moving`. Progress runs over all windows.
+pub fn import_windows(
+    bag: &mut dyn BagReader,
+    topics: &TopicPair,
+    windows: &[(u64, u64)],
+    out: &Path,
+    max_frames: usize,
+    keep_moving: bool,
+    control: &mut Control<'_>,
+) -> Result<Vec<ImportedWindow>> {
+    let mut done = Vec::with_capacity(windows.len());
+    let total = windows.len().max(1) as f64;
+    for (k, &window) in windows.iter().enumerate() {
+        let progress = &mut control.progress;
+        let capture = read_window(
+            bag,
+            topics,
+            window,
+            max_frames,
+            &mut Control::new(|f| progress((k as f64 + f) / total), control.cancel),
+        )?;
+        let summary = capture.summary();
+        if !capture.is_static() && !keep_moving {
+            done.push(ImportedWindow {
+                window,
+                dir: None,
+                summary: format!("skipped, not static: {summary}"),
+            });
+            continue;
+        }
+        let dir = out.join(format!("window_{}", k + 1));
+        write_capture_dir(&dir, &capture)?;
+        done.push(ImportedWindow {
+            window,
+            dir: Some(dir),
+            summary,
+        });
+    }
+    Ok(done)
+}
+
+/// A time the user gave: seconds from the bag's start, or (above 10⁸ s,
+/// i.e. after 1973) an absolute stamp in seconds since the epoch.
+pub fn resolve_time_ns(start_ns: u64, seconds: f64) -> Result<u64> {
+    if !seconds.is_finite() {
+        return Err(Error::InvalidInput(format!("time {seconds} is not a number")));
+    }
+    let offset = (seconds * 1e9).round() as i128;
+    let ns = if seconds.abs() >= 1e8 {
+        offset
+    } else {
+        start_ns as i128 + offset
+    };
+    Ok(ns.clamp(0, i128::from(u64::MAX)) as u64)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn times_are_relative_unless_absolute() {
+        let start = 1_663_929_585_502_548_227;
+        assert_eq!(resolve_time_ns(start, 0.0).unwrap(), start);
+        assert_eq!(resolve_time_ns(start, 1.5).unwrap(), start + 1_500_000_000);
+        let abs = resolve_time_ns(start, 1_663_929_586.0).unwrap();
+        assert!((abs as i128 - 1_663_929_586_000_000_000i128).abs() < 1_000);
+        assert!(resolve_time_ns(start, f64::NAN).is_err());
+    }
+}

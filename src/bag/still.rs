@@ -1,0 +1,361 @@
+//! Where did the rig and the target stand still? A streaming detector run
+//! on each LaserScan topic of a bag, frame by frame, keeping only a few
+//! numbers per frame (the timeline) and the running mean of the current
+//! still run, so an hour of scans needs kilobytes per minute.
+//!
+//! Each frame is compared beam by beam with the mean of the run it may
+//! extend. A still lidar's frames differ from that mean by noise only: the
+//! median over beams of `|r − mean|` sits at `0.674 σ √(1 + 1/n)`, with σ
+//! measured on the fly from consecutive frames (`1.4826 · median|Δr| / √2`).
+//! When the platform moves, every beam moves and the median rises well
+//! above it; a walker or a mixed pixel moves only a few beams and leaves
+//! the median alone. A frame whose median exceeds `ratio` times the still
+//! value (and `floor_m`) ends the run. Runs of both topics that overlap in
+//! time with at least `min_frames` frames each are the candidate windows;
+//! the core's static check then judges each window's frames (see
+//! [`super::import`]).
+
+/// Thresholds of the still detector.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StillParams {
+    /// A frame ends a run when its median deviation exceeds this many times
+    /// the still value (default 1.6).
+    pub ratio: f64,
+    /// ... and exceeds this (m; default 0.002), so a noise-free simulation
+    /// does not split on a micro-creep.
+    pub floor_m: f64,
+    /// Fewest frames of each topic in a window (default 10).
+    pub min_frames: usize,
+    /// Shortest window (s; default 0.5).
+    pub min_duration_s: f64,
+}
+
+impl Default for StillParams {
+    fn default() -> Self {
+        StillParams {
+            ratio: 1.6,
+            floor_m: 0.002,
+            min_frames: 10,
+            min_duration_s: 0.5,
+        }
+    }
+}
+
+/// What the timeline keeps of one frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TimelinePoint {
+    /// Log time (ns since the epoch).
+    pub log_time_ns: u64,
+    /// Median over beams of `|r − mean of the run|` (m); NaN for a run's first frame.
+    pub change_m: f64,
+    /// The same, in units of its still value (≈ 1 when still).
+    pub change_ratio: f64,
+    /// Valid returns in the frame.
+    pub valid: u32,
+    /// Whether this frame started a new run (the rig moved, or the beams changed).
+    pub breaks: bool,
+}
+
+/// A run of still frames of one topic.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StillRun {
+    pub from_ns: u64,
+    pub to_ns: u64,
+    pub frames: usize,
+}
+
+/// The detector for one topic; feed it frames in time order.
+#[derive(Debug, Clone, Default)]
+pub struct StillDetector {
+    params: StillParams,
+    sum: Vec<f64>,
+    count: Vec<u32>,
+    prev: Vec<f64>,
+    run_from: u64,
+    run_to: u64,
+    run_frames: usize,
+    noise: Vec<f64>,
+    timeline: Vec<TimelinePoint>,
+    runs: Vec<StillRun>,
+}
+
+fn median(v: &mut [f64]) -> f64 {
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    let mid = v.len() / 2;
+    let (_, m, _) = v.select_nth_unstable_by(mid, f64::total_cmp);
+    *m
+}
+
+/// Fewest beams valid in both for a comparison.
+const MIN_BEAMS: usize = 5;
+/// Noise estimates kept (the median of these is σ).
+const NOISE_WINDOW: usize = 64;
+
+impl StillDetector {
+    pub fn new(params: StillParams) -> StillDetector {
+        StillDetector {
+            params,
+            ..StillDetector::default()
+        }
+    }
+
+    /// σ of one beam's range, as measured so far (m).
+    pub fn noise_m(&self) -> f64 {
+        let mut v = self.noise.clone();
+        median(&mut v)
+    }
+
+    fn close_run(&mut self) {
+        if self.run_frames > 0 {
+            self.runs.push(StillRun {
+                from_ns: self.run_from,
+                to_ns: self.run_to,
+                frames: self.run_frames,
+            });
+        }
+    }
+
+    fn start_run(&mut self, log_time_ns: u64, ranges: &[f64]) {
+        self.close_run();
+        self.sum = ranges.iter().map(|&r| if r.is_nan() { 0.0 } else { r }).collect();
+        self.count = ranges.iter().map(|&r| u32::from(!r.is_nan())).collect();
+        self.run_from = log_time_ns;
+        self.run_to = log_time_ns;
+        self.run_frames = 1;
+    }
+
+    /// Takes one frame: its log time and its ranges (NaN: no return).
+    pub fn push(&mut self, log_time_ns: u64, ranges: &[f64]) {
+        let valid = ranges.iter().filter(|r| !r.is_nan()).count() as u32;
+        let same_beams = self.sum.len() == ranges.len() && self.run_frames > 0;
+        if !same_beams {
+            self.timeline.push(TimelinePoint {
+                log_time_ns,
+                change_m: f64::NAN,
+                change_ratio: f64::NAN,
+                valid,
+                breaks: true,
+            });
+            self.prev = ranges.to_vec();
+            self.start_run(log_time_ns, ranges);
+            return;
+        }
+        let mut pair: Vec<f64> = ranges
+            .iter()
+            .zip(&self.prev)
+            .filter(|(a, b)| !a.is_nan() && !b.is_nan())
+            .map(|(a, b)| (a - b).abs())
+            .collect();
+        if pair.len() >= MIN_BEAMS {
+            let s = 1.4826 * median(&mut pair) / std::f64::consts::SQRT_2;
+            if s.is_finite() {
+                self.noise.push(s);
+                if self.noise.len() > NOISE_WINDOW {
+                    self.noise.remove(0);
+                }
+            }
+        }
+        let n = f64::from(self.run_frames as u32);
+        let mut dev: Vec<f64> = ranges
+            .iter()
+            .enumerate()
+            .filter(|&(i, r)| !r.is_nan() && self.count[i] > 0)
+            .map(|(i, r)| (r - self.sum[i] / f64::from(self.count[i])).abs())
+            .collect();
+        let change = if dev.len() >= MIN_BEAMS {
+            median(&mut dev)
+        } else {
+            f64::NAN
+        };
+        let still_value = 0.674 * self.noise_m() * (1.0 + 1.0 / n).sqrt();
+        let ratio = change / still_value;
+        let moved = change.is_nan()
+            || (change > self.params.floor_m && !(ratio <= self.params.ratio));
+        self.timeline.push(TimelinePoint {
+            log_time_ns,
+            change_m: change,
+            change_ratio: ratio,
+            valid,
+            breaks: moved,
+        });
+        self.prev = ranges.to_vec();
+        if moved {
+            self.start_run(log_time_ns, ranges);
+        } else {
+            for (i, &r) in ranges.iter().enumerate() {
+                if !r.is_nan() {
+                    self.sum[i] += r;
+                    self.count[i] += 1;
+                }
+            }
+            self.run_to = log_time_ns;
+            self.run_frames += 1;
+        }
+    }
+
+    /// The timeline and the still runs (the last one closed).
+    pub fn finish(mut self) -> (Vec<TimelinePoint>, Vec<StillRun>, f64) {
+        self.close_run();
+        let noise = self.noise_m();
+        (self.timeline, self.runs, noise)
+    }
+}
+
+/// A time window in which both lidars stood still.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StillWindow {
+    pub from_ns: u64,
+    pub to_ns: u64,
+    pub positioning_frames: usize,
+    pub acquisition_frames: usize,
+}
+
+impl StillWindow {
+    pub fn duration_s(&self) -> f64 {
+        (self.to_ns.saturating_sub(self.from_ns)) as f64 * 1e-9
+    }
+}
+
+fn frames_in(timeline: &[TimelinePoint], from: u64, to: u64) -> usize {
+    timeline
+        .iter()
+        .filter(|p| (from..=to).contains(&p.log_time_ns))
+        .count()
+}
+
+/// The median spacing of a topic's frames (ns; 0 with fewer than two).
+fn period_ns(timeline: &[TimelinePoint]) -> u64 {
+    let mut gaps: Vec<f64> = timeline
+        .windows(2)
+        .map(|w| w[1].log_time_ns.saturating_sub(w[0].log_time_ns) as f64)
+        .collect();
+    let m = median(&mut gaps);
+    if m.is_finite() {
+        m as u64
+    } else {
+        0
+    }
+}
+
+/// The windows where a still run of each topic overlap, with at least
+/// `min_frames` frames of each and `min_duration_s`. A window reaches half
+/// a frame period past the later start and the earlier end of the two runs
+/// (each topic's own period), so the first and last still frames of both
+/// are in it and no frame outside either run is.
+pub fn still_windows(
+    positioning: (&[StillRun], &[TimelinePoint]),
+    acquisition: (&[StillRun], &[TimelinePoint]),
+    params: &StillParams,
+) -> Vec<StillWindow> {
+    let half_p = period_ns(positioning.1) / 2;
+    let half_a = period_ns(acquisition.1) / 2;
+    let mut windows = Vec::new();
+    for p in positioning.0 {
+        for a in acquisition.0 {
+            if p.from_ns.max(a.from_ns) > p.to_ns.min(a.to_ns) {
+                continue;
+            }
+            let from = p
+                .from_ns
+                .saturating_sub(half_p)
+                .max(a.from_ns.saturating_sub(half_a));
+            let to = p.to_ns.saturating_add(half_p).min(a.to_ns.saturating_add(half_a));
+            let w = StillWindow {
+                from_ns: from,
+                to_ns: to,
+                positioning_frames: frames_in(positioning.1, from, to),
+                acquisition_frames: frames_in(acquisition.1, from, to),
+            };
+            if w.positioning_frames >= params.min_frames
+                && w.acquisition_frames >= params.min_frames
+                && w.duration_s() >= params.min_duration_s
+            {
+                windows.push(w);
+            }
+        }
+    }
+    windows.sort_by_key(|w| w.from_ns);
+    windows
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{RngExt, SeedableRng};
+
+    fn frames(n: usize, shift_at: Option<usize>, seed: u64) -> Vec<Vec<f64>> {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        (0..n)
+            .map(|k| {
+                let off = match shift_at {
+                    Some(s) if k >= s => 0.05,
+                    _ => 0.0,
+                };
+                (0..300)
+                    .map(|i| 2.0 + 0.001 * i as f64 + off + rng.random_range(-0.02..0.02))
+                    .collect()
+            })
+            .collect()
+    }
+
+    #[test]
+    fn a_still_noisy_topic_is_one_run() {
+        for seed in 0..20 {
+            let mut d = StillDetector::new(StillParams::default());
+            for (k, f) in frames(200, None, seed).iter().enumerate() {
+                d.push(k as u64 * 20_000_000, f);
+            }
+            let (timeline, runs, noise) = d.finish();
+            assert_eq!(runs.len(), 1, "seed {seed}: {runs:?}");
+            assert_eq!(runs[0].frames, 200);
+            assert_eq!(timeline.len(), 200);
+            // Uniform ±2 cm: σ = 0.04/√12 ≈ 11.5 mm.
+            assert!((noise - 0.0115).abs() < 0.003, "noise {noise}");
+        }
+    }
+
+    #[test]
+    fn a_move_splits_the_run() {
+        let mut d = StillDetector::new(StillParams::default());
+        for (k, f) in frames(100, Some(60), 7).iter().enumerate() {
+            d.push(k as u64 * 20_000_000, f);
+        }
+        let (timeline, runs, _) = d.finish();
+        assert_eq!(runs.len(), 2, "{runs:?}");
+        assert_eq!((runs[0].frames, runs[1].frames), (60, 40));
+        assert!(timeline[60].breaks);
+    }
+
+    #[test]
+    fn windows_are_the_overlaps_with_enough_frames() {
+        let run = |a: u64, b: u64, n| StillRun {
+            from_ns: a,
+            to_ns: b,
+            frames: n,
+        };
+        let tl = |step: u64, n: u64| -> Vec<TimelinePoint> {
+            (0..n)
+                .map(|k| TimelinePoint {
+                    log_time_ns: k * step,
+                    change_m: 0.0,
+                    change_ratio: 1.0,
+                    valid: 10,
+                    breaks: false,
+                })
+                .collect()
+        };
+        let p_tl = tl(20_000_000, 500);
+        let a_tl = tl(100_000_000, 100);
+        let p_runs = [run(0, 4_000_000_000, 200), run(4_020_000_000, 9_980_000_000, 300)];
+        let a_runs = [run(0, 2_000_000_000, 21), run(2_100_000_000, 9_900_000_000, 79)];
+        let w = still_windows((&p_runs, &p_tl), (&a_runs, &a_tl), &StillParams::default());
+        assert_eq!(w.len(), 3, "{w:?}");
+        // Half periods: 10 ms (positioning), 50 ms (acquisition).
+        assert_eq!((w[0].from_ns, w[0].to_ns), (0, 2_050_000_000));
+        assert_eq!(w[0].acquisition_frames, 21);
+        assert_eq!((w[1].from_ns, w[1].to_ns), (2_050_000_000, 4_010_000_000));
+        assert_eq!((w[2].from_ns, w[2].to_ns), (4_010_000_000, 9_950_000_000));
+    }
+}

@@ -1,0 +1,266 @@
+//! ROS bags in: bags the tests write themselves (MCAP uncompressed, zstd,
+//! lz4; SQLite3; ROS 1 none, bz2, lz4) of a rig that stops at the sample's
+//! three placements, read back through the core's import (the still windows
+//! found, the frames of each window), solved like the original captures;
+//! truncated and corrupted bags give errors, never panics; the real bags in
+//! ../shared/data/rosbag when present.
+
+use std::path::{Path, PathBuf};
+
+use dual_lidar_calib::bag::import::{read_window, summarise, timeline, Control, TopicPair};
+use dual_lidar_calib::bag::ros1::Ros1Compression;
+use dual_lidar_calib::bag::still::StillParams;
+use dual_lidar_calib::bag::write::{write_drive, write_metadata_yaml, BagKind, DriveSpec, McapCompression};
+use dual_lidar_calib::bag::{open_bag, BagReader};
+use dual_lidar_calib::io::load_capture_dir;
+use dual_lidar_calib::scan::Capture;
+
+const ALL_KINDS: [BagKind; 7] = [
+    BagKind::Mcap(McapCompression::None),
+    BagKind::Mcap(McapCompression::Zstd),
+    BagKind::Mcap(McapCompression::Lz4),
+    BagKind::Sqlite,
+    BagKind::Ros1(Ros1Compression::None),
+    BagKind::Ros1(Ros1Compression::Bz2),
+    BagKind::Ros1(Ros1Compression::Lz4),
+];
+
+fn sample_captures() -> Vec<Capture> {
+    (1..=3)
+        .map(|k| {
+            let dir = Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join(format!("sample_scans/paper/placement_{k}"));
+            load_capture_dir(&dir).unwrap().capture
+        })
+        .collect()
+}
+
+/// Both lidars at 10 Hz, 2 s still per placement: each window holds exactly
+/// the sample's 20 frames per lidar.
+fn spec() -> DriveSpec {
+    DriveSpec {
+        rate_hz: (10.0, 10.0),
+        ..DriveSpec::default()
+    }
+}
+
+fn topics(spec: &DriveSpec) -> TopicPair {
+    TopicPair {
+        positioning: spec.positioning_topic.clone(),
+        acquisition: spec.acquisition_topic.clone(),
+    }
+}
+
+fn quiet() -> Control<'static> {
+    Control::none()
+}
+
+fn write_bag(dir: &Path, kind: BagKind) -> (PathBuf, Vec<(u64, u64)>) {
+    let path = dir.join(format!("drive.{}", kind.extension()));
+    let truth = write_drive(&path, kind, &sample_captures(), &spec()).unwrap();
+    (path, truth)
+}
+
+#[test]
+fn every_storage_and_compression_gives_back_the_placements() {
+    let originals = sample_captures();
+    for kind in ALL_KINDS {
+        let dir = tempfile::tempdir().unwrap();
+        let (path, truth) = write_bag(dir.path(), kind);
+        let mut bag = open_bag(&path).unwrap_or_else(|e| panic!("{kind:?}: {e}"));
+        let summary = summarise(bag.as_mut(), &mut quiet()).unwrap();
+        assert_eq!(summary.laser_scans.len(), 2, "{kind:?}");
+        for t in &summary.laser_scans {
+            // 3 placements × (2 s still + 1 s moving) + 1 s moving, at 10 Hz.
+            assert_eq!(t.messages, 100, "{kind:?} {}", t.name);
+            assert!((t.rate_hz.unwrap() - 10.0).abs() < 0.2, "{kind:?} {:?}", t.rate_hz);
+        }
+        let found = timeline(bag.as_mut(), &topics(&spec()), &StillParams::default(), &mut quiet())
+            .unwrap();
+        assert_eq!(found.windows.len(), 3, "{kind:?}: {:?}", found.windows);
+        for ((w, t), original) in found.windows.iter().zip(&truth).zip(&originals) {
+            assert!(w.from_ns <= t.0 && w.to_ns + 100_000_000 >= t.1, "{kind:?}: {w:?} vs {t:?}");
+            let capture = read_window(bag.as_mut(), &topics(&spec()), (w.from_ns, w.to_ns), 500, &mut quiet())
+                .unwrap();
+            assert!(capture.is_static(), "{kind:?}: {:?}", capture.static_reports);
+            for (got, want) in [
+                (&capture.capture.positioning, &original.positioning),
+                (&capture.capture.acquisition, &original.acquisition),
+            ] {
+                assert_eq!(got.frames.len(), want.frames.len(), "{kind:?}");
+                for (g, w) in got.frames.iter().zip(&want.frames) {
+                    assert_eq!(g.ranges_m.len(), w.ranges_m.len());
+                    assert!((g.angle_min_rad - w.angle_min_rad).abs() < 1e-6);
+                    assert!((g.angle_increment_rad - w.angle_increment_rad).abs() < 1e-8);
+                    for (a, b) in g.ranges_m.iter().zip(&w.ranges_m) {
+                        assert!(
+                            (a.is_nan() && b.is_nan()) || (a - b).abs() < 1e-6,
+                            "{kind:?}: range {a} vs {b}"
+                        );
+                    }
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn a_rosbag2_directory_with_metadata_opens_like_its_file() {
+    for kind in [BagKind::Mcap(McapCompression::Zstd), BagKind::Sqlite] {
+        let dir = tempfile::tempdir().unwrap();
+        let (path, truth) = write_bag(dir.path(), kind);
+        let name = path.file_name().unwrap().to_str().unwrap().to_string();
+        let counts = [
+            ("/positioning/scan".to_string(), 100u64),
+            ("/acquisition/scan".to_string(), 100u64),
+        ]
+        .into_iter()
+        .collect();
+        write_metadata_yaml(dir.path(), &name, kind, &counts, (truth[0].0, truth[2].1)).unwrap();
+        let bag = open_bag(dir.path()).unwrap();
+        assert_eq!(bag.path(), path.as_path());
+        assert_eq!(bag.topics().len(), 2);
+        assert!(bag.topics().iter().all(|t| t.message_count == Some(100)));
+    }
+}
+
+#[test]
+fn a_window_by_time_and_a_cancelled_read() {
+    let dir = tempfile::tempdir().unwrap();
+    let (path, truth) = write_bag(dir.path(), BagKind::Mcap(McapCompression::Lz4));
+    let mut bag = open_bag(&path).unwrap();
+    // The middle second of the second placement.
+    let (a, b) = truth[1];
+    let capture = read_window(bag.as_mut(), &topics(&spec()), (a + 500_000_000, b - 500_000_000), 500, &mut quiet())
+        .unwrap();
+    assert_eq!(capture.capture.positioning.frames.len(), 11);
+    assert!((capture.source.from_s - 4.5).abs() < 1e-6, "{}", capture.source.from_s);
+    let capped = read_window(bag.as_mut(), &topics(&spec()), truth[1], 5, &mut quiet()).unwrap();
+    assert_eq!(capped.capture.positioning.frames.len(), 5);
+    assert!(capped.source.frames_left_out.0 > 0);
+    let cancel = std::sync::atomic::AtomicBool::new(true);
+    let e = timeline(
+        bag.as_mut(),
+        &topics(&spec()),
+        &StillParams::default(),
+        &mut Control::new(|_| {}, Some(&cancel)),
+    )
+    .unwrap_err();
+    assert!(matches!(e, dual_lidar_calib::Error::Cancelled), "{e}");
+}
+
+#[test]
+fn wrong_topics_are_named() {
+    let dir = tempfile::tempdir().unwrap();
+    let (path, _) = write_bag(dir.path(), BagKind::Sqlite);
+    let mut bag = open_bag(&path).unwrap();
+    let wrong = TopicPair {
+        positioning: "/scan".into(),
+        acquisition: "/acquisition/scan".into(),
+    };
+    let e = timeline(bag.as_mut(), &wrong, &StillParams::default(), &mut quiet())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("no topic /scan") && e.contains("/positioning/scan"), "{e}");
+}
+
+/// Every cut of a bag, and bytes flipped in its middle: an error or fewer
+/// messages with a warning, never a panic.
+#[test]
+fn truncated_and_corrupted_bags_never_panic() {
+    for kind in ALL_KINDS {
+        let dir = tempfile::tempdir().unwrap();
+        let (path, _) = write_bag(dir.path(), kind);
+        let bytes = std::fs::read(&path).unwrap();
+        let cut_path = dir.path().join(format!("cut.{}", kind.extension()));
+        let step = (bytes.len() / 23).max(1);
+        let mut cuts: Vec<usize> = (0..bytes.len()).step_by(step).collect();
+        cuts.extend([1, 7, 8, 13, 4096, bytes.len() - 1]);
+        for cut in cuts {
+            std::fs::write(&cut_path, &bytes[..cut.min(bytes.len())]).unwrap();
+            let outcome = std::panic::catch_unwind(|| {
+                open_bag(&cut_path).and_then(|mut bag| {
+                    summarise(bag.as_mut(), &mut quiet()).map(|s| (s, bag.warnings()))
+                })
+            });
+            match outcome {
+                Err(_) => panic!("{kind:?}: cut at {cut} panicked"),
+                Ok(Err(e)) => {
+                    let text = e.to_string();
+                    assert!(text.contains("cut."), "{kind:?} cut at {cut}: error names no file: {text}");
+                }
+                Ok(Ok((s, warnings))) => {
+                    let n: u64 = s.laser_scans.iter().map(|t| t.messages).sum();
+                    assert!(n <= 200, "{kind:?}: cut at {cut} gave {n} messages");
+                    if n < 200 && kind != BagKind::Sqlite {
+                        assert!(!warnings.is_empty() || n == 0, "{kind:?}: cut at {cut}: {n} messages and no warning");
+                    }
+                }
+            }
+        }
+        for at in [bytes.len() / 3, bytes.len() / 2, 2 * bytes.len() / 3] {
+            let mut bad = bytes.clone();
+            for b in &mut bad[at..(at + 64).min(bytes.len())] {
+                *b ^= 0xA5;
+            }
+            std::fs::write(&cut_path, &bad).unwrap();
+            let outcome = std::panic::catch_unwind(|| {
+                open_bag(&cut_path).and_then(|mut bag| summarise(bag.as_mut(), &mut quiet()))
+            });
+            assert!(outcome.is_ok(), "{kind:?}: flipped bytes at {at} panicked");
+        }
+    }
+}
+
+fn shared(rel: &str) -> Option<PathBuf> {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/rosbag").join(rel);
+    if path.exists() {
+        Some(path)
+    } else {
+        eprintln!("skipped: {} not found (the real bags live in ../shared/data)", path.display());
+        None
+    }
+}
+
+/// The real LMS1xx bag (ROS 1, bz2) and its MCAP conversions: 89 scans of
+/// 541 beams, ±135° in 0.5° steps, about 50 Hz, the same ranges in all three.
+#[test]
+fn the_real_bags_import_with_their_counts_angles_and_ranges() {
+    let mut firsts = Vec::new();
+    for rel in [
+        "rms_1xxx_lms_1xx_movement_off.bag",
+        "derived/lms1xx_scan_mcap",
+        "derived/lms1xx_scan_mcap_zstd/lms1xx_scan_mcap_zstd.mcap",
+    ] {
+        let Some(path) = shared(rel) else { continue };
+        let mut bag = open_bag(&path).unwrap_or_else(|e| panic!("{rel}: {e}"));
+        let summary = summarise(bag.as_mut(), &mut quiet()).unwrap();
+        let scan = summary
+            .laser_scans
+            .iter()
+            .find(|t| t.name == "/sick_lms_1xx/scan")
+            .unwrap_or_else(|| panic!("{rel}: no /sick_lms_1xx/scan in {summary:?}"));
+        assert_eq!(scan.messages, 89, "{rel}");
+        assert_eq!(scan.beams, (541, 541), "{rel}");
+        assert!((scan.angle_min_rad.to_degrees() + 135.0).abs() < 0.01, "{rel}");
+        assert!((scan.angle_max_rad.to_degrees() - 135.0).abs() < 0.01, "{rel}");
+        let rate = scan.rate_hz.unwrap();
+        assert!((rate - 50.0).abs() < 1.5, "{rel}: {rate} Hz");
+        let pair = TopicPair {
+            positioning: scan.name.clone(),
+            acquisition: scan.name.clone(),
+        };
+        let all = (scan.first_ns, scan.last_ns);
+        let capture = read_window(bag.as_mut(), &pair, all, 500, &mut quiet()).unwrap();
+        let frame = &capture.capture.positioning.frames[0];
+        assert!((frame.angle_increment_rad.to_degrees() - 0.5).abs() < 1e-4);
+        let valid = frame.valid_count();
+        assert!(valid > 300, "{rel}: {valid} valid returns");
+        firsts.push(frame.ranges_m.clone());
+    }
+    for other in firsts.iter().skip(1) {
+        for (a, b) in firsts[0].iter().zip(other) {
+            assert!((a.is_nan() && b.is_nan()) || (a - b).abs() < 1e-6, "{a} vs {b}");
+        }
+    }
+}
