@@ -299,3 +299,131 @@ impl Ros1Writer {
         Ok(())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::super::chunk::{chunk_head_from, read_chunk_data};
+    use super::super::record::{read_file_record, read_small_data, Fields, SliceRecords};
+    use super::*;
+    use std::collections::HashMap;
+    use std::io::{Cursor, Read};
+
+    /// The file laid out as the spec and `rosbag` lay it: after each chunk
+    /// one index data record per connection in it, whose offsets point at
+    /// that connection's message records; at index_pos every connection,
+    /// then one chunk info per chunk.
+    #[test]
+    fn layout_follows_the_spec() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("layout.bag");
+        let mut w = Ros1Writer::create(&path, Ros1Compression::Lz4, 700).unwrap();
+        let a = w.add_connection(
+            "/a",
+            "std_msgs/String",
+            "992ce8a1687cec8c8bd883ec73ca41d1",
+            "string data\n",
+        );
+        let b = w.add_connection(
+            "/b",
+            "std_msgs/String",
+            "992ce8a1687cec8c8bd883ec73ca41d1",
+            "string data\n",
+        );
+        for i in 0..100u64 {
+            let conn = if i % 4 == 0 { b } else { a };
+            w.write(conn, 5_000_000_000 + i * 1_000_000, &[i as u8; 37])
+                .unwrap();
+        }
+        w.finish().unwrap();
+        let bytes = std::fs::read(&path).unwrap();
+        let len = bytes.len() as u64;
+        assert_eq!(&bytes[..13], VERSION_LINE);
+        let mut r = Cursor::new(&bytes[..]);
+        r.set_position(13);
+        let head = read_file_record(&mut r, 13, len).unwrap();
+        assert_eq!(head.end(), 13 + 8 + 4096);
+        let f = head.fields().unwrap();
+        assert_eq!(f.op().unwrap(), OP_BAG_HEADER);
+        let index_pos = f.u64("index_pos").unwrap();
+        let chunk_count = f.u32("chunk_count").unwrap();
+        assert_eq!(f.u32("conn_count").unwrap(), 2);
+        assert!(chunk_count > 3);
+
+        let mut pos = head.end();
+        let mut chunk_positions = Vec::new();
+        let mut buf = Vec::new();
+        let mut messages = 0;
+        while pos < index_pos {
+            r.set_position(pos);
+            let rec = read_file_record(&mut r, pos, len).unwrap();
+            assert_eq!(rec.fields().unwrap().op().unwrap(), OP_CHUNK);
+            chunk_positions.push(pos);
+            let chunk = chunk_head_from(rec).unwrap();
+            read_chunk_data(&mut r, &chunk, &mut buf).unwrap();
+            // offset → (conn, time) of every message record.
+            let mut at = 0usize;
+            let mut in_chunk = HashMap::new();
+            for rec in SliceRecords::new(&buf, pos) {
+                let rec = rec.unwrap();
+                let header_len = u32::from_le_bytes(buf[at..at + 4].try_into().unwrap()) as usize;
+                if rec.fields.op().unwrap() == OP_MSG_DATA {
+                    let key = (
+                        rec.fields.u32("conn").unwrap(),
+                        rec.fields.time_ns("time").unwrap(),
+                    );
+                    in_chunk.insert(at as u32, key);
+                }
+                at += 8 + header_len + rec.data.len();
+            }
+            let conns: std::collections::BTreeSet<u32> = in_chunk.values().map(|k| k.0).collect();
+            pos = chunk.record.end();
+            for conn in conns {
+                r.set_position(pos);
+                let rec = read_file_record(&mut r, pos, len).unwrap();
+                let data = read_small_data(&mut r, &rec).unwrap();
+                let f = rec.fields().unwrap();
+                assert_eq!(f.op().unwrap(), OP_INDEX_DATA);
+                assert_eq!(f.u32("ver").unwrap(), 1);
+                assert_eq!(f.u32("conn").unwrap(), conn);
+                let count = f.u32("count").unwrap() as usize;
+                assert_eq!(data.len(), count * 12);
+                for e in data.chunks_exact(12) {
+                    let t = super::super::record::time_ns_from_bytes(e[..8].try_into().unwrap());
+                    let off = u32::from_le_bytes(e[8..].try_into().unwrap());
+                    assert_eq!(in_chunk.get(&off), Some(&(conn, t)));
+                    messages += 1;
+                }
+                pos = rec.end();
+            }
+        }
+        assert_eq!(pos, index_pos);
+        assert_eq!(messages, 100);
+        assert_eq!(chunk_positions.len(), chunk_count as usize);
+        let mut ops = Vec::new();
+        while pos < len {
+            r.set_position(pos);
+            let rec = read_file_record(&mut r, pos, len).unwrap();
+            let mut data = Vec::new();
+            (&mut r)
+                .take(u64::from(rec.data_len))
+                .read_to_end(&mut data)
+                .unwrap();
+            let f = rec.fields().unwrap();
+            let op = f.op().unwrap();
+            if op == OP_CHUNK_INFO {
+                let at = ops.iter().filter(|&&o| o == OP_CHUNK_INFO).count();
+                assert_eq!(f.u64("chunk_pos").unwrap(), chunk_positions[at]);
+            } else {
+                assert_eq!(op, OP_CONNECTION);
+                let inner = Fields::parse(&data, 0).unwrap();
+                assert_eq!(inner.string("type").unwrap(), "std_msgs/String");
+                assert!(inner.get("md5sum").is_some() && inner.get("message_definition").is_some());
+            }
+            ops.push(op);
+            pos = rec.end();
+        }
+        let mut expect = vec![OP_CONNECTION; 2];
+        expect.extend(vec![OP_CHUNK_INFO; chunk_count as usize]);
+        assert_eq!(ops, expect);
+    }
+}
