@@ -16,7 +16,6 @@ use crate::{Error, Result};
 
 /// A ROS 1 bag (format 2.0) opened for reading. Holds the index (or what a
 /// scan of the chunks found) and at most one decompressed chunk.
-#[derive(Debug)]
 pub struct Ros1Bag {
     path: PathBuf,
     file: BufReader<File>,
@@ -29,6 +28,17 @@ pub struct Ros1Bag {
     warnings: Vec<String>,
     /// The current chunk's uncompressed records (reused).
     buf: Vec<u8>,
+}
+
+impl std::fmt::Debug for Ros1Bag {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Ros1Bag")
+            .field("path", &self.path)
+            .field("topics", &self.topics)
+            .field("chunks", &self.chunks.len())
+            .field("warnings", &self.warnings)
+            .finish_non_exhaustive()
+    }
 }
 
 /// What the bag header record (op 0x03) says.

@@ -380,6 +380,15 @@ mod tests {
             Err(Fault::Corrupt { offset: 9, .. })
         ));
         assert!(Fields::parse(&[1, 0], 0).is_err());
+        let no_op = encode_fields(&[("conn", &[0, 0, 0, 0])]);
+        let e = Fields::parse(&no_op, 5)
+            .unwrap()
+            .op()
+            .unwrap_err()
+            .describe();
+        assert!(e.contains("no 'op' field") && e.contains("byte 5"), "{e}");
+        let no_eq = [3u8, 0, 0, 0, b'o', b'p', b'x'];
+        assert!(Fields::parse(&no_eq, 0).is_err());
     }
 
     #[test]

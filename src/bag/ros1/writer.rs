@@ -38,6 +38,9 @@ struct WChunk {
 
 /// Writes a ROS 1 bag (format 2.0) that `rosbag` and other readers accept.
 /// Memory: one chunk (about `chunk_threshold_bytes`) plus its index entries.
+/// A writer dropped without [`finish`](Self::finish) leaves a bag whose
+/// header says `index_pos` 0, like an interrupted `rosbag record`: readers
+/// (this crate's too) then scan its chunks.
 pub struct Ros1Writer {
     path: PathBuf,
     out: BufWriter<File>,
