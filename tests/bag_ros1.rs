@@ -23,24 +23,11 @@ const T0: u64 = 1_600_000_000_000_000_000;
 /// publishers on `/front/scan`), small chunks so there are many.
 fn write_bag(path: &Path, compression: Ros1Compression) -> Vec<Msg> {
     let mut w = Ros1Writer::create(path, compression, 1500).unwrap();
-    let front_a = w.add_connection(
-        "/front/scan",
-        "sensor_msgs/LaserScan",
-        "90c7ef2dc6895d81024acba2ac42f369",
-        "Header header\nfloat32 angle_min\n",
-    );
-    let rear = w.add_connection(
-        "/rear/scan",
-        "sensor_msgs/LaserScan",
-        "90c7ef2dc6895d81024acba2ac42f369",
-        "",
-    );
-    let front_b = w.add_connection(
-        "/front/scan",
-        "sensor_msgs/LaserScan",
-        "90c7ef2dc6895d81024acba2ac42f369",
-        "",
-    );
+    const SCAN: &str = "sensor_msgs/LaserScan";
+    const MD5: &str = "90c7ef2dc6895d81024acba2ac42f369";
+    let front_a = w.add_connection("/front/scan", SCAN, MD5, "Header header\n");
+    let rear = w.add_connection("/rear/scan", SCAN, MD5, "");
+    let front_b = w.add_connection("/front/scan", SCAN, MD5, "");
     let mut written = Vec::new();
     for i in 0..240u64 {
         let (conn, topic) = match i % 3 {
@@ -162,13 +149,18 @@ fn break_stops_early() {
     assert_eq!(seen, first);
 }
 
-/// Zeroes the bag header's index_pos, as a recording that was never closed.
-fn zero_index_pos(bytes: &mut [u8]) {
-    let at = bytes[..4200]
+/// Where the bag header's index_pos value is.
+fn index_pos_at(bytes: &[u8]) -> usize {
+    bytes[..4200]
         .windows(10)
         .position(|w| w == b"index_pos=")
         .unwrap()
-        + 10;
+        + 10
+}
+
+/// Zeroes the bag header's index_pos, as a recording that was never closed.
+fn zero_index_pos(bytes: &mut [u8]) {
+    let at = index_pos_at(bytes);
     bytes[at..at + 8].fill(0);
 }
 
@@ -205,11 +197,7 @@ fn index_pos_past_the_end_or_inside_the_chunks_is_read_by_scanning() {
     let (_dir, path) = temp("badindex.bag");
     let written = write_bag(&path, Ros1Compression::None);
     let good = std::fs::read(&path).unwrap();
-    let at = good[..4200]
-        .windows(10)
-        .position(|w| w == b"index_pos=")
-        .unwrap()
-        + 10;
+    let at = index_pos_at(&good);
     for index_pos in [u64::MAX, good.len() as u64 + 1, 5000, 4109] {
         let mut bytes = good.clone();
         bytes[at..at + 8].copy_from_slice(&index_pos.to_le_bytes());
@@ -427,4 +415,78 @@ fn real_bag_without_index_reads_the_same() {
         read_all(&mut scanned, &ReadFilter::default()).unwrap(),
         expect
     );
+}
+
+/// What `rosbag record` leaves when killed: index_pos 0, the last chunk's
+/// chunk's header with sizes 0 (filled in when the chunk closes), its
+/// records after it, the file cut inside them.
+fn interrupted(bytes: &[u8], compression: Ros1Compression) -> (Vec<u8>, Vec<u8>) {
+    let mut bytes = bytes.to_vec();
+    zero_index_pos(&mut bytes);
+    let pat = format!("compression={}", compression.name());
+    // The last chunk but one: the last holds what was left, maybe one message.
+    let hits: Vec<usize> = (0..bytes.len() - pat.len())
+        .filter(|&i| &bytes[i..i + pat.len()] == pat.as_bytes())
+        .collect();
+    let rec = hits[hits.len() - 2] - 8;
+    let header_len = u32::from_le_bytes(bytes[rec..rec + 4].try_into().unwrap()) as usize;
+    let size_at = rec
+        + 4
+        + bytes[rec + 4..rec + 4 + header_len]
+            .windows(5)
+            .position(|w| w == b"size=")
+            .unwrap()
+        + 5;
+    let data_len_at = rec + 4 + header_len;
+    let data_len = u32::from_le_bytes(bytes[data_len_at..data_len_at + 4].try_into().unwrap());
+    let at_chunk = bytes[..rec].to_vec();
+    bytes[size_at..size_at + 4].fill(0);
+    bytes[data_len_at..data_len_at + 4].fill(0);
+    bytes.truncate(data_len_at + 4 + data_len as usize * 2 / 3);
+    (at_chunk, bytes)
+}
+
+#[test]
+fn interrupted_recording_keeps_what_was_written() {
+    for c in ALL {
+        let (_dir, path) = temp("whole.bag");
+        let written = write_bag(&path, c);
+        let (at_chunk, unfinished) = interrupted(&std::fs::read(&path).unwrap(), c);
+        std::fs::write(&path, &at_chunk).unwrap();
+        let mut bag = Ros1Bag::open(&path).unwrap();
+        let before = read_all(&mut bag, &ReadFilter::default()).unwrap();
+        assert_eq!(before[..], written[..before.len()]);
+        assert!(before.len() > 200, "{c:?}: {}", before.len());
+
+        std::fs::write(&path, &unfinished).unwrap();
+        let mut bag = Ros1Bag::open(&path).unwrap();
+        let w = bag.warnings().join("\n");
+        assert!(w.contains("read by scanning the chunks"), "{w}");
+        let read = read_all(&mut bag, &ReadFilter::default()).unwrap();
+        assert_eq!(read[..], written[..read.len()], "{c:?}");
+        let counted: u64 = bag.topics().iter().filter_map(|t| t.message_count).sum();
+        assert_eq!(counted, read.len() as u64);
+        if c == Ros1Compression::None {
+            assert!(
+                w.contains("unfinished chunk") && w.contains("truncated at byte"),
+                "{w}"
+            );
+            assert!(
+                read.len() > before.len(),
+                "{} vs {}",
+                read.len(),
+                before.len()
+            );
+            // Filters apply to the records outside chunks too.
+            let last = read.last().unwrap().clone();
+            let filter = ReadFilter {
+                topics: vec![last.0.clone()],
+                window_ns: Some((last.1, last.1)),
+            };
+            assert_eq!(read_all(&mut bag, &filter).unwrap(), vec![last]);
+        } else {
+            assert!(w.contains(&format!("unfinished {} chunk", c.name())), "{w}");
+            assert_eq!(read.len(), before.len());
+        }
+    }
 }

@@ -5,7 +5,7 @@
 use std::collections::BTreeMap;
 use std::io::{BufRead, Read, Seek, SeekFrom};
 
-use super::chunk::{chunk_head_from, read_chunk_data};
+use super::chunk::{chunk_head_from, read_chunk_data, Ros1Compression};
 use super::record::{
     read_file_record, read_small_data, Fault, Fields, SliceRecords, OP_CHUNK, OP_CHUNK_INFO,
     OP_CONNECTION, OP_MSG_DATA,
@@ -27,6 +27,10 @@ pub(crate) struct ChunkEntry {
     pub end_ns: u64,
     /// (connection id, message count), one per connection in the chunk.
     pub counts: Vec<(u32, u32)>,
+    /// For a run of message records outside any chunk (what an interrupted
+    /// uncompressed recording leaves after its unfinished chunk header):
+    /// the offset after the run's last record. `None` for a chunk.
+    pub loose_end: Option<u64>,
 }
 
 /// The connections and chunks of a bag, in file order.
@@ -93,6 +97,7 @@ fn parse_chunk_info(fields: &Fields<'_>, data: &[u8], offset: u64) -> Result<Chu
         start_ns: fields.time_ns("start_time")?,
         end_ns: fields.time_ns("end_time")?,
         counts,
+        loose_end: None,
     })
 }
 
@@ -213,12 +218,29 @@ fn scan_record<R: BufRead + Seek>(
     match op {
         OP_CHUNK => {
             let head = chunk_head_from(rec)?;
+            if head.size == 0 && head.record.data_len == 0 {
+                // `rosbag record` writes sizes 0 until it closes the chunk.
+                if head.compression != Ros1Compression::None {
+                    return Err(Fault::corrupt(
+                        pos,
+                        format!(
+                            "an unfinished {} chunk (sizes 0: the recording was interrupted), its messages are lost",
+                            head.compression.name()
+                        ),
+                    ));
+                }
+                catalog.warnings.push(format!(
+                    "an unfinished chunk at byte {pos} (sizes 0: the recording was interrupted): read the records after it one by one"
+                ));
+                return Ok(head.record.end());
+            }
             read_chunk_data(r, &head, buf)?;
             let mut entry = ChunkEntry {
                 pos,
                 start_ns: u64::MAX,
                 end_ns: 0,
                 counts: Vec::new(),
+                loose_end: None,
             };
             let mut counts: BTreeMap<u32, u32> = BTreeMap::new();
             let mut found = Vec::new();
@@ -248,7 +270,38 @@ fn scan_record<R: BufRead + Seek>(
             let (id, conn) = parse_connection(&rec.fields()?, &data, pos)?;
             catalog.connections.entry(id).or_insert(conn);
         }
+        OP_MSG_DATA => {
+            let fields = rec.fields()?;
+            let (conn, t) = (fields.u32("conn")?, fields.time_ns("time")?);
+            add_loose(catalog, pos, rec.end(), conn, t);
+        }
         _ => {} // index data, chunk infos, anything else: skipped
     }
     Ok(rec.end())
+}
+
+/// Adds a message record found outside any chunk to the run it continues,
+/// or starts a run.
+fn add_loose(catalog: &mut Catalog, pos: u64, end: u64, conn: u32, t: u64) {
+    if let Some(run) = catalog
+        .chunks
+        .last_mut()
+        .filter(|c| c.loose_end == Some(pos))
+    {
+        run.loose_end = Some(end);
+        run.start_ns = run.start_ns.min(t);
+        run.end_ns = run.end_ns.max(t);
+        match run.counts.iter_mut().find(|(id, _)| *id == conn) {
+            Some((_, n)) => *n += 1,
+            None => run.counts.push((conn, 1)),
+        }
+        return;
+    }
+    catalog.chunks.push(ChunkEntry {
+        pos,
+        start_ns: t,
+        end_ns: t,
+        counts: vec![(conn, 1)],
+        loose_end: Some(end),
+    });
 }

@@ -260,8 +260,11 @@ impl BagReader for Ros1Bag {
             if !chunk.counts.iter().any(|(id, _)| wanted.contains_key(id)) {
                 continue;
             }
-            let flow = read_chunk(file, *file_len, chunk.pos, buf, &wanted, filter, visit)
-                .map_err(|f| f.into_error(path))?;
+            let flow = match chunk.loose_end {
+                None => read_chunk(file, *file_len, chunk.pos, buf, &wanted, filter, visit),
+                Some(end) => read_loose(file, chunk.pos, end, buf, &wanted, filter, visit),
+            }
+            .map_err(|f| f.into_error(path))?;
             if flow.is_break() {
                 break;
             }
@@ -302,6 +305,54 @@ fn read_chunk(
         {
             return Ok(ControlFlow::Break(()));
         }
+    }
+    Ok(ControlFlow::Continue(()))
+}
+
+/// Visits the wanted messages of a run of message records outside any
+/// chunk, from `pos` to `end`, one record in memory at a time.
+fn read_loose(
+    file: &mut BufReader<File>,
+    pos: u64,
+    end: u64,
+    buf: &mut Vec<u8>,
+    wanted: &HashMap<u32, &str>,
+    filter: &ReadFilter,
+    visit: &mut dyn FnMut(RawMessage<'_>) -> ControlFlow<()>,
+) -> std::result::Result<ControlFlow<()>, Fault> {
+    let mut at = pos;
+    file.seek(SeekFrom::Start(at))?;
+    while at < end {
+        let rec = read_file_record(file, at, end)?;
+        let fields = rec.fields()?;
+        let topic = match fields.op()? {
+            OP_MSG_DATA => wanted.get(&fields.u32("conn")?).copied(),
+            _ => None,
+        };
+        let log_time_ns = fields.time_ns("time").unwrap_or(0);
+        match topic.filter(|t| filter.wants(t, log_time_ns)) {
+            Some(topic) => {
+                buf.clear();
+                file.by_ref()
+                    .take(u64::from(rec.data_len))
+                    .read_to_end(buf)?;
+                if buf.len() != rec.data_len as usize {
+                    return Err(Fault::truncated(at, "a message record's data is cut short"));
+                }
+                let message = RawMessage {
+                    topic,
+                    log_time_ns,
+                    data: buf,
+                };
+                if visit(message).is_break() {
+                    return Ok(ControlFlow::Break(()));
+                }
+            }
+            None => {
+                file.seek_relative(i64::from(rec.data_len))?;
+            }
+        }
+        at = rec.end();
     }
     Ok(ControlFlow::Continue(()))
 }
