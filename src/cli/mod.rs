@@ -2,6 +2,7 @@
 //! the core (`calibrate` for `solve`, the same entry point the GUI uses),
 //! prints; no numerics here.
 
+mod export;
 #[cfg(feature = "gui")]
 mod gui;
 mod simulate;
@@ -25,6 +26,8 @@ pub enum Command {
     Solve(solve::SolveArgs),
     /// Simulate the rig and write capture directories with known truth.
     Simulate(simulate::SimulateArgs),
+    /// Export a result file as URDF, xacro, static TF (ROS 2 / ROS 1), Autoware YAML, PLY/PCD or an HTML report.
+    Export(export::ExportArgs),
     /// Open the desktop GUI (the default without a subcommand).
     #[cfg(feature = "gui")]
     Gui(gui::GuiArgs),
@@ -34,6 +37,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Some(Command::Solve(args)) => solve::run(args),
         Some(Command::Simulate(args)) => simulate::run(args),
+        Some(Command::Export(args)) => export::run(args),
         #[cfg(feature = "gui")]
         Some(Command::Gui(args)) => gui::run(args),
         #[cfg(feature = "gui")]
