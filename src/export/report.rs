@@ -5,7 +5,7 @@
 use std::fmt::Write;
 
 use super::report_svg::{face_colour, scan_svg};
-use super::{num, ExportPlacements, Frames};
+use super::{convention_lines, num, ExportFormat, ExportPlacements, Frames};
 use crate::assign::Role;
 use crate::geometry::Pose;
 use crate::io::result_file::{ResultFile, SigmaRecord};
@@ -75,7 +75,11 @@ pub fn report(
     );
     let _ = write!(
         h,
-        "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>{}</title>\n<style>{STYLE}</style>\n</head>\n<body>\n<h1>{}</h1>\n",
+        "<!DOCTYPE html>\n<!--\n{}-->\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>{}</title>\n<style>{STYLE}</style>\n</head>\n<body>\n<h1>{}</h1>\n",
+        convention_lines(result, ExportFormat::Report, frames)
+            .iter()
+            .map(|l| format!("  {l}\n"))
+            .collect::<String>(),
         esc(&title),
         esc(&title)
     );

@@ -32,9 +32,16 @@ fn nice_step(span: f64) -> f64 {
 /// One scan: every beam grey, each role's points in its face colour, the
 /// sensor's axes at the origin, a grid in metres, a scale bar and a legend.
 pub fn scan_svg(title: &str, all: &[Point2<f64>], faces: &[(Role, &[Point2<f64>])]) -> String {
-    // Bounds in (screen-right = -y, screen-up = x), with the origin inside.
+    // Bounds in (screen-right = -y, screen-up = x) around the faces (all
+    // the beams when no face has points), with the sensor's origin inside.
     let (mut lo_u, mut hi_u, mut lo_v, mut hi_v) = (-0.5f64, 0.5f64, -0.2f64, 0.5f64);
-    for p in all.iter().chain(faces.iter().flat_map(|(_, f)| f.iter())) {
+    let face_points: Vec<&Point2<f64>> = faces.iter().flat_map(|(_, f)| f.iter()).collect();
+    let framed: Vec<&Point2<f64>> = if face_points.is_empty() {
+        all.iter().collect()
+    } else {
+        face_points
+    };
+    for p in framed {
         if p.x.is_finite() && p.y.is_finite() {
             lo_u = lo_u.min(-p.y);
             hi_u = hi_u.max(-p.y);
@@ -99,7 +106,11 @@ pub fn scan_svg(title: &str, all: &[Point2<f64>], faces: &[(Role, &[Point2<f64>]
         )
     };
     s.push_str("<g>");
-    for p in all.iter().filter(|p| p.x.is_finite() && p.y.is_finite()) {
+    let inside = |p: &&Point2<f64>| {
+        let (x, y) = (sx(-p.y), sy(p.x));
+        x.is_finite() && y.is_finite() && (0.0..=WIDTH).contains(&x) && (0.0..=HEIGHT).contains(&y)
+    };
+    for p in all.iter().filter(inside) {
         s.push_str(&dot(p, "#bbb", 1.2));
     }
     s.push_str("</g>\n");
@@ -122,6 +133,11 @@ pub fn scan_svg(title: &str, all: &[Point2<f64>], faces: &[(Role, &[Point2<f64>]
     ));
     let mut ly = 16.0;
     let lx = WIDTH - 118.0;
+    s.push_str(&format!(
+        "<rect x=\"{:.1}\" y=\"2\" width=\"114\" height=\"{:.1}\" fill=\"#fff\" fill-opacity=\"0.85\" stroke=\"#ccc\"/>\n",
+        lx - 8.0,
+        15.0 * (faces.len() + 1) as f64 + 4.0
+    ));
     for (role, points) in faces {
         s.push_str(&format!(
             "<circle cx=\"{lx}\" cy=\"{:.1}\" r=\"4\" fill=\"{}\"/><text x=\"{}\" y=\"{ly:.1}\" font-size=\"11\">{} ({} points)</text>\n",
