@@ -89,6 +89,22 @@ impl ExportFormat {
         }
     }
 
+    /// The format a file name suggests (`.urdf`, `.xacro`, `.yaml`/`.yml`,
+    /// `.ply`, `.pcd`, `.html`/`.htm`); `None` for `.sh` (ROS 1 or 2?) and others.
+    pub fn from_path(path: &Path) -> Option<ExportFormat> {
+        let name = path.file_name()?.to_string_lossy().to_lowercase();
+        let ext = name.rsplit('.').next()?;
+        Some(match ext {
+            "urdf" => ExportFormat::Urdf,
+            "xacro" => ExportFormat::Xacro,
+            "yaml" | "yml" => ExportFormat::AutowareYaml,
+            "ply" => ExportFormat::Ply,
+            "pcd" => ExportFormat::Pcd,
+            "html" | "htm" => ExportFormat::Report,
+            _ => return None,
+        })
+    }
+
     /// Whether the format draws from the captures (point clouds need them;
     /// the report's pictures use them when they can be loaded).
     pub fn uses_captures(self) -> bool {

@@ -110,6 +110,7 @@ pub fn report(
     }
     pose_section(&mut h, result, pose);
     inputs_section(&mut h, result);
+    refinement_section(&mut h, result);
     budget_section(&mut h, result);
     f_cop_section(&mut h, result);
     placements_section(&mut h, result);
@@ -224,7 +225,12 @@ fn budget_section(h: &mut String, result: &ResultFile) {
                 h.push_str("</tr>\n");
             };
             for line in &b.sources {
-                let prior = line.prior_sigma.map(num).unwrap_or_else(|| "–".into());
+                let angular = line.source.contains("level") || line.source.contains("angle");
+                let prior = match line.prior_sigma {
+                    Some(v) if angular => format!("{:.4}°", v.to_degrees()),
+                    Some(v) => format!("{} mm", mm(v)),
+                    None => "–".into(),
+                };
                 row(
                     h,
                     &esc(&line.source),
@@ -433,5 +439,38 @@ fn pictures_section(h: &mut String, placements: Option<&ExportPlacements>) {
             "<h3>Placement {}: <code>{name}</code></h3>\n<div class=\"pics\">\n<figure>{pos}<figcaption>Positioning lidar: H_A, H_B</figcaption></figure>\n<figure>{acq}<figcaption>Acquisition lidar: L_A, L_B, L_C</figcaption></figure>\n</div>",
             p.number
         );
+    }
+}
+
+fn refinement_section(h: &mut String, result: &ResultFile) {
+    let Some(r) = &result.refinement else {
+        return;
+    };
+    let correlation = match &r.strongest_correlation {
+        Some((a, b, c)) => format!("{} – {}: {c:.3}", esc(a), esc(b)),
+        None => "–".into(),
+    };
+    let _ = writeln!(
+        h,
+        "<h2>Joint refinement</h2>\n<table>\n<tr><th>estimated</th><td>{}</td></tr>\n<tr><th>held</th><td>{}</td></tr>\n\
+<tr><th>converged</th><td>{} ({} iterations)</td></tr>\n<tr><th>residual scale</th><td>{:.3} (≈ 1 when the noise model fits)</td></tr>\n\
+<tr><th>condition number</th><td>{:.3e}</td></tr>\n<tr><th>weakest direction</th><td>{}</td></tr>\n\
+<tr><th>strongest correlation</th><td>{correlation}</td></tr>\n</table>",
+        esc(&r.estimated.join(", ")),
+        esc(&r.held.join(", ")),
+        if r.converged { "yes" } else { "<b>no</b>" },
+        r.iterations,
+        r.residual_scale,
+        r.condition_number,
+        esc(&r.weakest_direction)
+    );
+    if let Some(angles) = &r.target_angles_rad {
+        h.push_str("<p>Target face angles (estimated): ");
+        let parts: Vec<String> = ["A|B", "A|C", "B|C"]
+            .iter()
+            .zip(angles)
+            .map(|(n, [v, s])| format!("{n} {:.4}° ± {:.4}°", v.to_degrees(), s.to_degrees()))
+            .collect();
+        let _ = writeln!(h, "{}.</p>", parts.join(", "));
     }
 }

@@ -187,3 +187,56 @@ fn report_escapes_file_text_and_degrades_without_captures() {
     assert!(html.contains("pictures left out"));
     assert!(!html.contains("<script") && !html.contains("src=") && !html.contains("href="));
 }
+
+#[test]
+fn formats_from_file_names() {
+    use std::path::Path;
+    assert_eq!(
+        ExportFormat::from_path(Path::new("a/robot.urdf.xacro")),
+        Some(ExportFormat::Xacro)
+    );
+    assert_eq!(
+        ExportFormat::from_path(Path::new("calib.YAML")),
+        Some(ExportFormat::AutowareYaml)
+    );
+    assert_eq!(
+        ExportFormat::from_path(Path::new("report.html")),
+        Some(ExportFormat::Report)
+    );
+    assert_eq!(ExportFormat::from_path(Path::new("tf.sh")), None);
+    for f in ExportFormat::ALL {
+        let name = format!("out.{}", f.extension());
+        let guessed = ExportFormat::from_path(std::path::Path::new(&name));
+        assert!(guessed == Some(f) || guessed.is_none(), "{name}");
+    }
+}
+
+#[test]
+fn yaml_numbers_are_floats_even_when_whole() {
+    let result = result_with(&Pose::new([0.0, -1.0, 1.0], [0.0, 0.0, 0.0]));
+    let text = export_text(
+        &result,
+        ExportFormat::AutowareYaml,
+        &Frames::default(),
+        None,
+    )
+    .unwrap();
+    let docs = yaml_rust2::YamlLoader::load_from_str(&text).unwrap();
+    let entry = &docs[0]["laser_positioning"]["laser_acquisition"];
+    for key in ["x", "y", "z", "roll", "pitch", "yaw"] {
+        assert!(entry[key].as_f64().is_some(), "{key}: {:?}", entry[key]);
+    }
+    assert_eq!(entry["y"].as_f64(), Some(-1.0));
+}
+
+#[test]
+fn xacro_property_names_are_identifiers() {
+    let frames = Frames::new("/base.link", "lidar-2").unwrap();
+    for name in ros::xacro_property_names(&frames) {
+        assert!(
+            name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_'),
+            "{name}"
+        );
+        assert!(!name.starts_with(|c: char| c.is_ascii_digit()));
+    }
+}
