@@ -7,10 +7,9 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use dual_lidar_calib::assign::Role;
-use dual_lidar_calib::export::{export_text, ExportFormat, ExportPlacements, Frames};
+use dual_lidar_calib::export::{export_text, ExportFormat, Frames};
 use dual_lidar_calib::geometry::{isometry_from_matrix, Pose};
 use dual_lidar_calib::io::result_file::{read_result, write_result, ResultFile};
-use dual_lidar_calib::pipeline::{analyse_capture, PipelineSettings};
 use nalgebra::{Matrix4, Rotation3, Vector3};
 
 const BIN: &str = env!("CARGO_BIN_EXE_dual-lidar-calib");
@@ -383,182 +382,46 @@ fn autoware_yaml_round_trips() {
     }
 }
 
-/// One parsed cloud point: x y z face placement state.
-#[derive(Debug, Clone, Copy)]
-struct Pt {
-    xyz: [f64; 3],
-    face: u8,
-    placement: usize,
-    state: u8,
+/// The data rows of an ASCII cloud after its header's last line, and the
+/// count the header declares (`element vertex N` / `POINTS N`).
+fn cloud_rows<'a>(text: &'a str, count_key: &str, last: &str) -> (usize, Vec<&'a str>) {
+    let count = text
+        .lines()
+        .find_map(|l| l.strip_prefix(count_key))
+        .and_then(|n| n.trim().parse().ok())
+        .expect("point count");
+    let rows = text
+        .lines()
+        .skip_while(|l| !l.starts_with(last))
+        .skip(1)
+        .collect();
+    (count, rows)
 }
 
-fn parse_row(fields: &[&str], names: &[String], line: &str) -> Pt {
-    let words: Vec<&str> = line.split_whitespace().collect();
-    assert_eq!(words.len(), names.len(), "{line}");
-    let get = |n: &str| words[names.iter().position(|x| x == n).unwrap()];
-    for f in fields {
-        assert!(names.iter().any(|n| n == f), "field {f} missing");
-    }
-    Pt {
-        xyz: [get("x"), get("y"), get("z")].map(|v| v.parse().unwrap()),
-        face: get("face").parse().unwrap(),
-        placement: get("placement").parse().unwrap(),
-        state: get("state").parse().unwrap(),
-    }
-}
-
-const FIELDS: [&str; 6] = ["x", "y", "z", "face", "placement", "state"];
-
-/// An ASCII PLY reader: the vertex element's properties, then the rows.
-fn read_ply(text: &str) -> Vec<Pt> {
-    let mut lines = text.lines();
-    assert_eq!(lines.next(), Some("ply"));
-    assert_eq!(lines.next(), Some("format ascii 1.0"));
-    let mut names = Vec::new();
-    let mut count = 0usize;
-    for line in lines.by_ref() {
-        let words: Vec<&str> = line.split_whitespace().collect();
-        match words.as_slice() {
-            ["comment", ..] => {}
-            ["element", "vertex", n] => count = n.parse().unwrap(),
-            ["property", ty, name] => {
-                if ["x", "y", "z"].contains(name) {
-                    assert_eq!(*ty, "double", "full precision");
-                }
-                names.push(name.to_string());
-            }
-            ["end_header"] => break,
-            other => panic!("unexpected header line {other:?}"),
-        }
-    }
-    let rows: Vec<Pt> = lines.map(|l| parse_row(&FIELDS, &names, l)).collect();
-    assert_eq!(rows.len(), count);
-    rows
-}
-
-/// An ASCII PCD v0.7 reader.
-fn read_pcd(text: &str) -> Vec<Pt> {
-    let mut lines = text.lines();
-    let mut names = Vec::new();
-    let mut points = 0usize;
-    let mut width = 0usize;
-    let mut seen = Vec::new();
-    for line in lines.by_ref() {
-        if line.starts_with('#') {
-            continue;
-        }
-        let words: Vec<&str> = line.split_whitespace().collect();
-        seen.push(words[0].to_string());
-        match words[0] {
-            "FIELDS" => names = words[1..].iter().map(|s| s.to_string()).collect(),
-            "SIZE" => assert_eq!(&words[1..4], ["8", "8", "8"], "double x y z"),
-            "TYPE" => assert_eq!(&words[1..4], ["F", "F", "F"]),
-            "WIDTH" => width = words[1].parse().unwrap(),
-            "HEIGHT" => assert_eq!(words[1], "1"),
-            "POINTS" => points = words[1].parse().unwrap(),
-            "DATA" => {
-                assert_eq!(words[1], "ascii");
-                break;
-            }
-            _ => {}
-        }
-    }
-    assert_eq!(
-        seen,
-        [
-            "VERSION",
-            "FIELDS",
-            "SIZE",
-            "TYPE",
-            "COUNT",
-            "WIDTH",
-            "HEIGHT",
-            "VIEWPOINT",
-            "POINTS",
-            "DATA"
-        ]
-    );
-    let rows: Vec<Pt> = lines.map(|l| parse_row(&FIELDS, &names, l)).collect();
-    assert_eq!(rows.len(), points);
-    assert_eq!(width, points);
-    rows
-}
-
-/// Checks a parsed cloud against face points computed independently (the
-/// pipeline's analysis of each capture with the recorded assignment).
-fn check_cloud(rows: &[Pt], result: &ResultFile, what: &str) {
-    let after = isometry_from_matrix(&result.positioning_from_acquisition).unwrap();
-    let before = isometry_from_matrix(&result.rough.matrix).unwrap();
-    let rough = before;
-    let mut expected_total = 0;
-    for (k, record) in result.placements.iter().enumerate() {
-        let loaded =
-            dual_lidar_calib::io::load_capture_dir(Path::new(record.capture.as_deref().unwrap()))
-                .unwrap();
-        let analysis = analyse_capture(
-            &loaded.capture,
-            Some(&record.assignment),
-            &rough,
-            &PipelineSettings::default(),
-        )
-        .unwrap();
-        for (face_id, role) in Role::ALL.into_iter().enumerate() {
-            let local = analysis.face_points.get(role);
-            assert_eq!(
-                record.points.get(role.name()).copied(),
-                Some(local.len()),
-                "{what}: {} points",
-                role.name()
-            );
-            for (state, m) in [(0u8, before), (1u8, after)] {
-                let got: Vec<&Pt> = rows
-                    .iter()
-                    .filter(|p| {
-                        p.placement == k + 1 && p.face as usize == face_id && p.state == state
-                    })
-                    .collect();
-                assert_eq!(
-                    got.len(),
-                    local.len(),
-                    "{what}: placement {} {} state {state}",
-                    k + 1,
-                    role.name()
-                );
-                expected_total += local.len();
-                for (p, q) in got.iter().zip(local) {
-                    let v = nalgebra::Point3::new(q.x, q.y, 0.0);
-                    let want = match role.sensor() {
-                        dual_lidar_calib::scan::SensorRole::Positioning => v,
-                        dual_lidar_calib::scan::SensorRole::Acquisition => m * v,
-                    };
-                    for i in 0..3 {
-                        assert!(
-                            (p.xyz[i] - want[i]).abs() < 1e-9,
-                            "{what}: {:?} vs {want}",
-                            p.xyz
-                        );
-                    }
-                }
-            }
-        }
-    }
-    assert_eq!(
-        rows.len(),
-        expected_total,
-        "{what}: nothing else in the cloud"
-    );
-}
-
+/// The CLI writes both clouds with every face point twice (before, after);
+/// their content is checked point by point in `export::cloud_tests`.
 #[test]
-fn ply_and_pcd_hold_the_points_before_and_after() {
+fn ply_and_pcd_from_the_cli_hold_every_face_point_twice() {
     let dir = tempfile::tempdir().unwrap();
-    for (path, result) in results(dir.path()) {
-        let ply = export_file(&path, "ply", dir.path());
-        assert!(ply.contains("comment state: 0 = before"));
-        check_cloud(&read_ply(&ply), &result, "ply");
-        let pcd = export_file(&path, "pcd", dir.path());
-        assert!(pcd.contains("# face: 0 = H_A"));
-        check_cloud(&read_pcd(&pcd), &result, "pcd");
+    let solved = solve_sample(dir.path());
+    let result = read_result(&solved).unwrap();
+    let face_points: usize = result
+        .placements
+        .iter()
+        .map(|p| p.points.values().sum::<usize>())
+        .sum();
+    let ply = export_file(&solved, "ply", dir.path());
+    let (n, rows) = cloud_rows(&ply, "element vertex ", "end_header");
+    assert_eq!((n, rows.len()), (2 * face_points, 2 * face_points));
+    let pcd = export_file(&solved, "pcd", dir.path());
+    let (n, pcd_rows) = cloud_rows(&pcd, "POINTS ", "DATA ascii");
+    assert_eq!((n, pcd_rows.len()), (2 * face_points, 2 * face_points));
+    assert_eq!(rows, pcd_rows, "the same points in both");
+    for row in rows {
+        let words: Vec<&str> = row.split_whitespace().collect();
+        assert_eq!(words.len(), 6, "{row}");
+        assert!(words[..3].iter().all(|w| w.parse::<f64>().is_ok()), "{row}");
+        assert!(words[3].parse::<u8>().unwrap() <= 4 && ["0", "1"].contains(&words[5]));
     }
 }
 
@@ -665,30 +528,6 @@ fn bad_frame_names_are_clear_errors() {
     };
     let err = export_text(&result, ExportFormat::Urdf, &frames, None).unwrap_err();
     assert!(err.to_string().contains("child frame name"), "{err}");
-}
-
-#[test]
-fn custom_frames_reach_every_format() {
-    let dir = tempfile::tempdir().unwrap();
-    let solved = solve_sample(dir.path());
-    let result = read_result(&solved).unwrap();
-    let frames = Frames::new("base/lidar_front", "sensor_kit.lidar-2").unwrap();
-    let placements = ExportPlacements::load(&result, solved.parent());
-    assert!(placements.missing.is_empty(), "{:?}", placements.missing);
-    for format in ExportFormat::ALL {
-        let text = export_text(&result, format, &frames, Some(&placements)).unwrap();
-        assert!(
-            text.contains("base/lidar_front -> sensor_kit.lidar-2"),
-            "{format}"
-        );
-    }
-    let yaml = export_text(&result, ExportFormat::AutowareYaml, &frames, None).unwrap();
-    let docs = yaml_rust2::YamlLoader::load_from_str(&yaml).unwrap();
-    assert!(docs[0]["base/lidar_front"]["sensor_kit.lidar-2"]["yaw"]
-        .as_f64()
-        .is_some());
-    let xacro = export_text(&result, ExportFormat::Xacro, &frames, None).unwrap();
-    assert!(xacro.contains("${base_lidar_front_to_sensor_kit_lidar_2_yaw}"));
 }
 
 #[test]

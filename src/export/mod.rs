@@ -392,4 +392,6 @@ pub fn write_export_from_file(
 }
 
 #[cfg(test)]
+mod cloud_tests;
+#[cfg(test)]
 mod tests;
