@@ -1,7 +1,9 @@
-//! `export` on a solved sample: every format parsed back with a real parser
-//! (roxmltree, yaml-rust2, a shell-word split, PLY/PCD readers written
-//! here) gives the result's transform to 1e-9, on the sample's pose and on
-//! one with clearly different roll, pitch and yaw.
+//! `export` on a solved sample through the CLI: every pose format parsed
+//! back with a real parser (roxmltree, yaml-rust2, a shell-word split) gives
+//! the result's transform to 1e-9, on the sample's pose and on one with
+//! clearly different roll, pitch and yaw; the clouds' counts, the report,
+//! and the errors. The clouds' points are checked one by one against the
+//! pipeline's face points in `src/export/cloud_tests.rs` (PLY/PCD readers).
 
 use std::path::{Path, PathBuf};
 use std::process::Command;

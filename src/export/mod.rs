@@ -246,11 +246,12 @@ pub fn convention_lines(result: &ResultFile, format: ExportFormat, frames: &Fram
     }
     if !result.checks_loosened.is_empty() {
         lines.push(format!(
-            "WARNING: checks loosened for this result (--allow): {}.",
-            safe(&result.checks_loosened.join(", "))
+            "WARNING: checks loosened for this result (allowed by the operator): {}.",
+            result.checks_loosened.join(", ")
         ));
     }
-    lines
+    // One rule for every line: fit any comment syntax (no "--" in XML).
+    lines.iter().map(|l| safe(l)).collect()
 }
 
 /// "Total 1-sigma (...): x 0.0012 m, ..., z held, ...".
@@ -283,13 +284,12 @@ pub(crate) fn num(v: f64) -> String {
     format!("{v}")
 }
 
-/// Text from the result file made safe for any comment: ASCII, no `--`, no
-/// line breaks, no characters that end a comment or an XML tag.
+/// Text made safe for any comment syntax: printable ASCII on one line and
+/// no `--` (which would end or break an XML comment).
 pub(crate) fn safe(text: &str) -> String {
     let mut out: String = text
         .chars()
         .map(|c| match c {
-            '<' | '>' | '&' | '"' => '_',
             c if c.is_ascii_graphic() || c == ' ' => c,
             _ => '?',
         })

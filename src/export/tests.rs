@@ -90,10 +90,7 @@ fn header_states_the_convention_and_held_axes() {
     assert!(text.contains("Statistical 1-sigma: x 0.001 m"), "{text}");
     assert!(text.contains("z held"), "{text}");
     assert!(text.contains("2026-12-16T20:00:00Z") && text.contains("0.1.0"));
-    assert!(
-        !text.contains("--") && text.is_ascii() && !text.contains('<'),
-        "{text}"
-    );
+    assert!(!text.contains("--") && text.is_ascii(), "{text}");
 }
 
 #[test]
@@ -183,7 +180,17 @@ fn report_escapes_file_text_and_degrades_without_captures() {
     let result = result_with(&tilted());
     let html = export_text(&result, ExportFormat::Report, &Frames::default(), None).unwrap();
     assert!(html.contains("joint refinement &lt;test&gt; &amp; &quot;quotes&quot;"));
-    assert!(!html.contains("<test>"));
+    // Raw only in the leading comment (no "--" there), escaped in the body.
+    let body = html.split_once("<body>").unwrap().1;
+    assert!(!body.contains("<test>"));
+    let comment = html
+        .split_once("<!--")
+        .unwrap()
+        .1
+        .split_once("-->")
+        .unwrap()
+        .0;
+    assert!(!comment.contains("--"));
     assert!(html.contains("pictures left out"));
     assert!(!html.contains("<script") && !html.contains("src=") && !html.contains("href="));
 }
@@ -239,4 +246,31 @@ fn xacro_property_names_are_identifiers() {
         );
         assert!(!name.starts_with(|c: char| c.is_ascii_digit()));
     }
+}
+
+#[test]
+fn loosened_checks_are_shouted_in_every_header_and_the_report() {
+    let mut result = result_with(&tilted());
+    result.checks_loosened = vec!["residual-scale".into()];
+    result.placements = Vec::new();
+    for format in [
+        ExportFormat::Urdf,
+        ExportFormat::TfRos1,
+        ExportFormat::AutowareYaml,
+    ] {
+        let text = export_text(&result, format, &Frames::default(), None).unwrap();
+        assert!(
+            text.contains(
+                "WARNING: checks loosened for this result (allowed by the operator): residual-scale"
+            ),
+            "{format}"
+        );
+        if format == ExportFormat::Urdf {
+            roxmltree::Document::parse(&text).expect("still valid XML");
+        }
+    }
+    let html = export_text(&result, ExportFormat::Report, &Frames::default(), None).unwrap();
+    assert!(html.contains(
+        "<div class=\"alert\">Checks loosened for this result (--allow): residual-scale"
+    ));
 }
