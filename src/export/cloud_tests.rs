@@ -270,3 +270,63 @@ fn placements_from_analyses_match_the_loaded_ones() {
         ExportPlacement::from_analysis(1, loaded.placements[0].name.clone(), &analysis);
     assert_eq!(from_analysis, loaded.placements[0]);
 }
+
+/// 6-DoF results record no per-placement assignment (no closed form): the
+/// clouds name what is missing, the report still comes out, and the GUI's
+/// analyses give the clouds.
+#[test]
+fn six_dof_results_report_and_name_missing_assignments() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("sample_scans/realistic_tilted");
+    let loaded: Vec<_> = (1..=6)
+        .map(|k| crate::io::load_capture_dir(&dir.join(format!("placement_{k}"))).unwrap())
+        .collect();
+    let inputs: Vec<CalibrationInput> = loaded
+        .iter()
+        .map(|c| CalibrationInput::new(Some(&c.dir), &c.capture, c.assignment))
+        .collect();
+    let rough_path = dir.join("rough.json");
+    let rough = crate::io::read_rough_pose(&rough_path).unwrap();
+    let settings = CalibrationSettings {
+        mode: crate::refine::RefineMode::Full6Dof,
+        ..CalibrationSettings::default()
+    };
+    let calibrated = calibrate(&inputs, &rough, Some(&rough_path), &settings).unwrap();
+    let result = &calibrated.result;
+    assert!(result.placements.is_empty());
+    let frames = Frames::default();
+    let from_disk = ExportPlacements::load(result, None);
+    let err = export_text(result, ExportFormat::Ply, &frames, Some(&from_disk))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("placement_1") && err.contains("no assignment recorded"),
+        "{err}"
+    );
+    let html = export_text(result, ExportFormat::Report, &frames, Some(&from_disk)).unwrap();
+    assert!(html.contains("pictures left out") && html.contains("observations"));
+    let from_gui = ExportPlacements::new(
+        calibrated
+            .analyses
+            .iter()
+            .enumerate()
+            .map(|(k, (name, a))| {
+                ExportPlacement::from_analysis(k + 1, name.display().to_string(), a)
+            })
+            .collect(),
+    );
+    let pcd = export_text(result, ExportFormat::Pcd, &frames, Some(&from_gui)).unwrap();
+    let rows = read_pcd(&pcd);
+    let per_state: usize = calibrated
+        .analyses
+        .iter()
+        .map(|(_, a)| {
+            Role::ALL
+                .iter()
+                .map(|r| a.face_points.get(*r).len())
+                .sum::<usize>()
+        })
+        .sum();
+    assert_eq!(rows.len(), 2 * per_state);
+    let html = export_text(result, ExportFormat::Report, &frames, Some(&from_gui)).unwrap();
+    assert_eq!(html.matches("<svg").count(), 12);
+}
