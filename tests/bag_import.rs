@@ -11,7 +11,7 @@ use dual_lidar_calib::bag::import::{read_window, summarise, timeline, Control, T
 use dual_lidar_calib::bag::ros1::Ros1Compression;
 use dual_lidar_calib::bag::still::StillParams;
 use dual_lidar_calib::bag::write::{write_drive, write_metadata_yaml, BagKind, DriveSpec, McapCompression};
-use dual_lidar_calib::bag::{open_bag, BagReader};
+use dual_lidar_calib::bag::{open_bag, LaserScanMsg, ReadFilter};
 use dual_lidar_calib::io::load_capture_dir;
 use dual_lidar_calib::scan::Capture;
 
@@ -162,6 +162,14 @@ fn wrong_topics_are_named() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("no topic /scan") && e.contains("/positioning/scan"), "{e}");
+    let same = TopicPair {
+        positioning: "/acquisition/scan".into(),
+        acquisition: "/acquisition/scan".into(),
+    };
+    let e = read_window(bag.as_mut(), &same, (0, u64::MAX), 10, &mut quiet())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("both lidars"), "{e}");
 }
 
 /// Every cut of a bag, and bytes flipped in its middle: an error or fewer
@@ -246,13 +254,19 @@ fn the_real_bags_import_with_their_counts_angles_and_ranges() {
         assert!((scan.angle_max_rad.to_degrees() - 135.0).abs() < 0.01, "{rel}");
         let rate = scan.rate_hz.unwrap();
         assert!((rate - 50.0).abs() < 1.5, "{rel}: {rate} Hz");
-        let pair = TopicPair {
-            positioning: scan.name.clone(),
-            acquisition: scan.name.clone(),
+        let info = bag.topics().iter().find(|t| t.name == scan.name).unwrap().clone();
+        let mut first = None;
+        let filter = ReadFilter {
+            topics: vec![scan.name.clone()],
+            window_ns: None,
         };
-        let all = (scan.first_ns, scan.last_ns);
-        let capture = read_window(bag.as_mut(), &pair, all, 500, &mut quiet()).unwrap();
-        let frame = &capture.capture.positioning.frames[0];
+        bag.read(&filter, &mut |m| {
+            first = Some(LaserScanMsg::decode(m.data, info.encoding).map(|msg| msg.to_frame(0.0)));
+            std::ops::ControlFlow::Break(())
+        })
+        .unwrap();
+        let frame = first.unwrap().unwrap();
+        assert_eq!(frame.ranges_m.len(), 541);
         assert!((frame.angle_increment_rad.to_degrees() - 0.5).abs() < 1e-4);
         let valid = frame.valid_count();
         assert!(valid > 300, "{rel}: {valid} valid returns");

@@ -249,6 +249,23 @@ fn topic_info(bag: &dyn BagReader, name: &str, role: SensorRole) -> Result<Topic
     Ok(topic.clone())
 }
 
+/// Both topics' descriptions; the same topic for both lidars is refused.
+fn topic_infos(bag: &dyn BagReader, topics: &TopicPair) -> Result<(TopicInfo, TopicInfo)> {
+    if topics.positioning == topics.acquisition {
+        return Err(Error::format(
+            bag.path(),
+            format!(
+                "{} given for both lidars: each lidar needs its own LaserScan topic",
+                topics.positioning
+            ),
+        ));
+    }
+    Ok((
+        topic_info(bag, &topics.positioning, SensorRole::Positioning)?,
+        topic_info(bag, &topics.acquisition, SensorRole::Acquisition)?,
+    ))
+}
+
 /// One topic's timeline.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TopicTimeline {
@@ -276,8 +293,7 @@ pub fn timeline(
     params: &StillParams,
     control: &mut Control<'_>,
 ) -> Result<Timeline> {
-    let p_info = topic_info(bag, &topics.positioning, SensorRole::Positioning)?;
-    let a_info = topic_info(bag, &topics.acquisition, SensorRole::Acquisition)?;
+    let (p_info, a_info) = topic_infos(bag, topics)?;
     let path = bag.path().to_path_buf();
     let mut p = StillDetector::new(*params);
     let mut a = StillDetector::new(*params);
@@ -397,8 +413,7 @@ pub fn read_window(
     max_frames: usize,
     control: &mut Control<'_>,
 ) -> Result<BagCapture> {
-    let p_info = topic_info(bag, &topics.positioning, SensorRole::Positioning)?;
-    let a_info = topic_info(bag, &topics.acquisition, SensorRole::Acquisition)?;
+    let (p_info, a_info) = topic_infos(bag, topics)?;
     let path = bag.path().to_path_buf();
     let mut scans = [Scan::empty(SensorRole::Positioning), Scan::empty(SensorRole::Acquisition)];
     let mut frame_ids = [String::new(), String::new()];

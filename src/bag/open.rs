@@ -73,7 +73,7 @@ pub fn sniff(path: &Path) -> Result<BagFormat> {
 
 fn open_file(path: &Path) -> Result<Box<dyn BagReader>> {
     Ok(match sniff(path)? {
-        BagFormat::Ros1 => Ros1Bag::open(path)?,
+        BagFormat::Ros1 => Box::new(Ros1Bag::open(path)?),
         BagFormat::Mcap => Box::new(McapBag::open(path)?),
         BagFormat::Sqlite => Box::new(SqliteBag::open(path)?),
     })

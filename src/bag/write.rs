@@ -161,7 +161,7 @@ impl ScanBagWriter {
                 "sensor_msgs/LaserScan",
                 laserscan::ROS1_MD5,
                 laserscan::ROS1_DEFINITION,
-            )?,
+            ),
         };
         self.topics.push((topic.to_string(), id));
         self.counts.insert(topic.to_string(), 0);

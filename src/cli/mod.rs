@@ -3,6 +3,7 @@
 //! prints; no numerics here.
 
 mod bag;
+mod export;
 #[cfg(feature = "gui")]
 mod gui;
 mod simulate;
@@ -31,6 +32,8 @@ pub enum Command {
     /// Turn a window of two LaserScan topics of a ROS bag into a capture
     /// directory, or (without --from/--to) every still window into one each.
     Import(bag::ImportArgs),
+    /// Export a result file as URDF, xacro, static TF (ROS 2 / ROS 1), Autoware YAML, PLY/PCD or an HTML report.
+    Export(export::ExportArgs),
     /// Open the desktop GUI (the default without a subcommand).
     #[cfg(feature = "gui")]
     Gui(gui::GuiArgs),
@@ -42,6 +45,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Some(Command::Simulate(args)) => simulate::run(args),
         Some(Command::Topics(args)) => bag::run_topics(args),
         Some(Command::Import(args)) => bag::run_import(args),
+        Some(Command::Export(args)) => export::run(args),
         #[cfg(feature = "gui")]
         Some(Command::Gui(args)) => gui::run(args),
         #[cfg(feature = "gui")]
