@@ -33,10 +33,12 @@ fn peak_rss_mb() -> f64 {
 fn main() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("sample_scans/paper");
     let captures: Vec<_> = (0..15)
-        .map(|k| match load_capture_dir(&root.join(format!("placement_{}", k % 3 + 1))) {
-            Ok(l) => l.capture,
-            Err(e) => panic!("{e}"),
-        })
+        .map(
+            |k| match load_capture_dir(&root.join(format!("placement_{}", k % 3 + 1))) {
+                Ok(l) => l.capture,
+                Err(e) => panic!("{e}"),
+            },
+        )
         .collect();
     let spec = DriveSpec {
         still_s: 20.0,
@@ -61,7 +63,15 @@ fn main() {
     ];
     println!(
         "{:<10} {:>9} {:>9} {:>8} | {:>12} {:>9} | {:>12} {:>9} | {:>9}",
-        "storage", "file MB", "messages", "write s", "topics msg/s", "MB/s", "still msg/s", "MB/s", "peak MB"
+        "storage",
+        "file MB",
+        "messages",
+        "write s",
+        "topics msg/s",
+        "MB/s",
+        "still msg/s",
+        "MB/s",
+        "peak MB"
     );
     for (name, kind) in kinds {
         let path = dir.join(format!("bench.{}", kind.extension()));
@@ -73,12 +83,18 @@ fn main() {
         let mb = std::fs::metadata(&path).map_or(0.0, |m| m.len() as f64 / 1e6);
         let mut bag = open_bag(&path).unwrap_or_else(|e| panic!("{e}"));
         let t = Instant::now();
-        let summary = summarise(bag.as_mut(), &mut Control::none()).unwrap_or_else(|e| panic!("{e}"));
+        let summary =
+            summarise(bag.as_mut(), &mut Control::none()).unwrap_or_else(|e| panic!("{e}"));
         let summarise_s = t.elapsed().as_secs_f64();
         let messages: u64 = summary.laser_scans.iter().map(|t| t.messages).sum();
         let t = Instant::now();
-        let found = timeline(bag.as_mut(), &topics, &StillParams::default(), &mut Control::none())
-            .unwrap_or_else(|e| panic!("{e}"));
+        let found = timeline(
+            bag.as_mut(),
+            &topics,
+            &StillParams::default(),
+            &mut Control::none(),
+        )
+        .unwrap_or_else(|e| panic!("{e}"));
         let timeline_s = t.elapsed().as_secs_f64();
         assert_eq!(found.windows.len(), captures.len(), "{name}: windows found");
         println!(

@@ -10,7 +10,9 @@ use std::path::{Path, PathBuf};
 use dual_lidar_calib::bag::import::{read_window, summarise, timeline, Control, TopicPair};
 use dual_lidar_calib::bag::ros1::Ros1Compression;
 use dual_lidar_calib::bag::still::StillParams;
-use dual_lidar_calib::bag::write::{write_drive, write_metadata_yaml, BagKind, DriveSpec, McapCompression};
+use dual_lidar_calib::bag::write::{
+    write_drive, write_metadata_yaml, BagKind, DriveSpec, McapCompression,
+};
 use dual_lidar_calib::bag::{open_bag, LaserScanMsg, ReadFilter};
 use dual_lidar_calib::io::load_capture_dir;
 use dual_lidar_calib::scan::Capture;
@@ -73,16 +75,38 @@ fn every_storage_and_compression_gives_back_the_placements() {
         for t in &summary.laser_scans {
             // 3 placements × (2 s still + 1 s moving) + 1 s moving, at 10 Hz.
             assert_eq!(t.messages, 100, "{kind:?} {}", t.name);
-            assert!((t.rate_hz.unwrap() - 10.0).abs() < 0.2, "{kind:?} {:?}", t.rate_hz);
+            assert!(
+                (t.rate_hz.unwrap() - 10.0).abs() < 0.2,
+                "{kind:?} {:?}",
+                t.rate_hz
+            );
         }
-        let found = timeline(bag.as_mut(), &topics(&spec()), &StillParams::default(), &mut quiet())
-            .unwrap();
+        let found = timeline(
+            bag.as_mut(),
+            &topics(&spec()),
+            &StillParams::default(),
+            &mut quiet(),
+        )
+        .unwrap();
         assert_eq!(found.windows.len(), 3, "{kind:?}: {:?}", found.windows);
         for ((w, t), original) in found.windows.iter().zip(&truth).zip(&originals) {
-            assert!(w.from_ns <= t.0 && w.to_ns + 100_000_000 >= t.1, "{kind:?}: {w:?} vs {t:?}");
-            let capture = read_window(bag.as_mut(), &topics(&spec()), (w.from_ns, w.to_ns), 500, &mut quiet())
-                .unwrap();
-            assert!(capture.is_static(), "{kind:?}: {:?}", capture.static_reports);
+            assert!(
+                w.from_ns <= t.0 && w.to_ns + 100_000_000 >= t.1,
+                "{kind:?}: {w:?} vs {t:?}"
+            );
+            let capture = read_window(
+                bag.as_mut(),
+                &topics(&spec()),
+                (w.from_ns, w.to_ns),
+                500,
+                &mut quiet(),
+            )
+            .unwrap();
+            assert!(
+                capture.is_static(),
+                "{kind:?}: {:?}",
+                capture.static_reports
+            );
             for (got, want) in [
                 (&capture.capture.positioning, &original.positioning),
                 (&capture.capture.acquisition, &original.acquisition),
@@ -131,10 +155,20 @@ fn a_window_by_time_and_a_cancelled_read() {
     let mut bag = open_bag(&path).unwrap();
     // The middle second of the second placement.
     let (a, b) = truth[1];
-    let capture = read_window(bag.as_mut(), &topics(&spec()), (a + 500_000_000, b - 500_000_000), 500, &mut quiet())
-        .unwrap();
+    let capture = read_window(
+        bag.as_mut(),
+        &topics(&spec()),
+        (a + 500_000_000, b - 500_000_000),
+        500,
+        &mut quiet(),
+    )
+    .unwrap();
     assert_eq!(capture.capture.positioning.frames.len(), 11);
-    assert!((capture.source.from_s - 4.5).abs() < 1e-6, "{}", capture.source.from_s);
+    assert!(
+        (capture.source.from_s - 4.5).abs() < 1e-6,
+        "{}",
+        capture.source.from_s
+    );
     let capped = read_window(bag.as_mut(), &topics(&spec()), truth[1], 5, &mut quiet()).unwrap();
     assert_eq!(capped.capture.positioning.frames.len(), 5);
     assert!(capped.source.frames_left_out.0 > 0);
@@ -161,7 +195,10 @@ fn wrong_topics_are_named() {
     let e = timeline(bag.as_mut(), &wrong, &StillParams::default(), &mut quiet())
         .unwrap_err()
         .to_string();
-    assert!(e.contains("no topic /scan") && e.contains("/positioning/scan"), "{e}");
+    assert!(
+        e.contains("no topic /scan") && e.contains("/positioning/scan"),
+        "{e}"
+    );
     let same = TopicPair {
         positioning: "/acquisition/scan".into(),
         acquisition: "/acquisition/scan".into(),
@@ -195,13 +232,19 @@ fn truncated_and_corrupted_bags_never_panic() {
                 Err(_) => panic!("{kind:?}: cut at {cut} panicked"),
                 Ok(Err(e)) => {
                     let text = e.to_string();
-                    assert!(text.contains("cut."), "{kind:?} cut at {cut}: error names no file: {text}");
+                    assert!(
+                        text.contains("cut."),
+                        "{kind:?} cut at {cut}: error names no file: {text}"
+                    );
                 }
                 Ok(Ok((s, warnings))) => {
                     let n: u64 = s.laser_scans.iter().map(|t| t.messages).sum();
                     assert!(n <= 200, "{kind:?}: cut at {cut} gave {n} messages");
                     if n < 200 && kind != BagKind::Sqlite {
-                        assert!(!warnings.is_empty() || n == 0, "{kind:?}: cut at {cut}: {n} messages and no warning");
+                        assert!(
+                            !warnings.is_empty() || n == 0,
+                            "{kind:?}: cut at {cut}: {n} messages and no warning"
+                        );
                     }
                 }
             }
@@ -221,11 +264,16 @@ fn truncated_and_corrupted_bags_never_panic() {
 }
 
 fn shared(rel: &str) -> Option<PathBuf> {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/rosbag").join(rel);
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../shared/data/rosbag")
+        .join(rel);
     if path.exists() {
         Some(path)
     } else {
-        eprintln!("skipped: {} not found (the real bags live in ../shared/data)", path.display());
+        eprintln!(
+            "skipped: {} not found (the real bags live in ../shared/data)",
+            path.display()
+        );
         None
     }
 }
@@ -250,11 +298,22 @@ fn the_real_bags_import_with_their_counts_angles_and_ranges() {
             .unwrap_or_else(|| panic!("{rel}: no /sick_lms_1xx/scan in {summary:?}"));
         assert_eq!(scan.messages, 89, "{rel}");
         assert_eq!(scan.beams, (541, 541), "{rel}");
-        assert!((scan.angle_min_rad.to_degrees() + 135.0).abs() < 0.01, "{rel}");
-        assert!((scan.angle_max_rad.to_degrees() - 135.0).abs() < 0.01, "{rel}");
+        assert!(
+            (scan.angle_min_rad.to_degrees() + 135.0).abs() < 0.01,
+            "{rel}"
+        );
+        assert!(
+            (scan.angle_max_rad.to_degrees() - 135.0).abs() < 0.01,
+            "{rel}"
+        );
         let rate = scan.rate_hz.unwrap();
         assert!((rate - 50.0).abs() < 1.5, "{rel}: {rate} Hz");
-        let info = bag.topics().iter().find(|t| t.name == scan.name).unwrap().clone();
+        let info = bag
+            .topics()
+            .iter()
+            .find(|t| t.name == scan.name)
+            .unwrap()
+            .clone();
         let mut first = None;
         let filter = ReadFilter {
             topics: vec![scan.name.clone()],
@@ -274,7 +333,10 @@ fn the_real_bags_import_with_their_counts_angles_and_ranges() {
     }
     for other in firsts.iter().skip(1) {
         for (a, b) in firsts[0].iter().zip(other) {
-            assert!((a.is_nan() && b.is_nan()) || (a - b).abs() < 1e-6, "{a} vs {b}");
+            assert!(
+                (a.is_nan() && b.is_nan()) || (a - b).abs() < 1e-6,
+                "{a} vs {b}"
+            );
         }
     }
 }

@@ -141,6 +141,21 @@ fn tilted_placements_solve_all_six_axes() {
         String::from_utf8_lossy(&output.stderr)
     );
     let result = read_result(&out).unwrap();
+    // A 6-DoF result exports like any other (its NaN residuals read back).
+    let urdf = dir.path().join("rig.urdf");
+    let export = Command::new(BIN)
+        .arg("export")
+        .arg(&out)
+        .args(["--format", "urdf", "--out"])
+        .arg(&urdf)
+        .output()
+        .unwrap();
+    assert!(
+        export.status.success(),
+        "{}",
+        String::from_utf8_lossy(&export.stderr)
+    );
+    assert!(std::fs::read_to_string(&urdf).unwrap().contains("<joint"));
     let truth = dual_lidar_calib::sim::read_truth(&sim.join("truth.json")).unwrap();
     assert_eq!(result.z_source, "estimated");
     let r = result.refinement.unwrap();

@@ -92,10 +92,7 @@ fn decode(bag_path: &Path, topic: &TopicInfo, m: &super::RawMessage<'_>) -> Resu
     LaserScanMsg::decode(m.data, topic.encoding).map_err(|e| {
         Error::format(
             bag_path,
-            format!(
-                "{}: message at {} ns: {e}",
-                topic.name, m.log_time_ns
-            ),
+            format!("{}: message at {} ns: {e}", topic.name, m.log_time_ns),
         )
     })
 }
@@ -218,25 +215,29 @@ pub struct TopicPair {
 }
 
 fn topic_info(bag: &dyn BagReader, name: &str, role: SensorRole) -> Result<TopicInfo> {
-    let topic = bag.topics().iter().find(|t| t.name == name).ok_or_else(|| {
-        let scans: Vec<&str> = bag
-            .topics()
-            .iter()
-            .filter(|t| t.is_laser_scan())
-            .map(|t| t.name.as_str())
-            .collect();
-        Error::format(
-            bag.path(),
-            format!(
-                "no topic {name} (for the {role} lidar); LaserScan topics: {}",
-                if scans.is_empty() {
-                    "none".to_string()
-                } else {
-                    scans.join(", ")
-                }
-            ),
-        )
-    })?;
+    let topic = bag
+        .topics()
+        .iter()
+        .find(|t| t.name == name)
+        .ok_or_else(|| {
+            let scans: Vec<&str> = bag
+                .topics()
+                .iter()
+                .filter(|t| t.is_laser_scan())
+                .map(|t| t.name.as_str())
+                .collect();
+            Error::format(
+                bag.path(),
+                format!(
+                    "no topic {name} (for the {role} lidar); LaserScan topics: {}",
+                    if scans.is_empty() {
+                        "none".to_string()
+                    } else {
+                        scans.join(", ")
+                    }
+                ),
+            )
+        })?;
     if !topic.is_laser_scan() {
         return Err(Error::format(
             bag.path(),
@@ -327,7 +328,10 @@ pub fn timeline(
         } else {
             &a_info.name
         };
-        return Err(Error::format(&path, format!("topic {empty} has no messages")));
+        return Err(Error::format(
+            &path,
+            format!("topic {empty} has no messages"),
+        ));
     }
     let windows = still_windows((&p_runs, &p_points), (&a_runs, &a_points), params);
     let span = bag.time_span_ns().unwrap_or((first, last));
@@ -415,7 +419,10 @@ pub fn read_window(
 ) -> Result<BagCapture> {
     let (p_info, a_info) = topic_infos(bag, topics)?;
     let path = bag.path().to_path_buf();
-    let mut scans = [Scan::empty(SensorRole::Positioning), Scan::empty(SensorRole::Acquisition)];
+    let mut scans = [
+        Scan::empty(SensorRole::Positioning),
+        Scan::empty(SensorRole::Acquisition),
+    ];
     let mut frame_ids = [String::new(), String::new()];
     let mut left_out = [0usize; 2];
     let filter = ReadFilter {
@@ -436,7 +443,9 @@ pub fn read_window(
         if frame_ids[k].is_empty() {
             frame_ids[k] = msg.frame_id.clone();
         }
-        scans[k].frames.push(msg.to_frame(msg.stamp_s_or(m.log_time_ns)));
+        scans[k]
+            .frames
+            .push(msg.to_frame(msg.stamp_s_or(m.log_time_ns)));
         Ok(())
     })?;
     let [positioning, acquisition] = scans;
@@ -453,9 +462,8 @@ pub fn read_window(
                 ),
             ));
         }
-        scan.validate().map_err(|e| {
-            Error::format(&path, format!("topic {}: {e}", info.name))
-        })?;
+        scan.validate()
+            .map_err(|e| Error::format(&path, format!("topic {}: {e}", info.name)))?;
     }
     let all = |s: &Scan| (0..s.frames[0].ranges_m.len()).collect::<Vec<_>>();
     let static_reports = (
@@ -496,8 +504,14 @@ pub const SOURCE_FILE: &str = "source.json";
 /// `acquisition.json` (each written atomically) and `source.json`.
 pub fn write_capture_dir(dir: &Path, capture: &BagCapture) -> Result<()> {
     std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
-    crate::scan::json::write_scan_json(&dir.join("positioning.json"), &capture.capture.positioning)?;
-    crate::scan::json::write_scan_json(&dir.join("acquisition.json"), &capture.capture.acquisition)?;
+    crate::scan::json::write_scan_json(
+        &dir.join("positioning.json"),
+        &capture.capture.positioning,
+    )?;
+    crate::scan::json::write_scan_json(
+        &dir.join("acquisition.json"),
+        &capture.capture.acquisition,
+    )?;
     let source = serde_json::json!({
         "source": capture.source,
         "static_check": {
@@ -566,7 +580,9 @@ pub fn import_windows(
 /// i.e. after 1973) an absolute stamp in seconds since the epoch.
 pub fn resolve_time_ns(start_ns: u64, seconds: f64) -> Result<u64> {
     if !seconds.is_finite() {
-        return Err(Error::InvalidInput(format!("time {seconds} is not a number")));
+        return Err(Error::InvalidInput(format!(
+            "time {seconds} is not a number"
+        )));
     }
     let offset = (seconds * 1e9).round() as i128;
     let ns = if seconds.abs() >= 1e8 {

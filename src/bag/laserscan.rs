@@ -91,7 +91,13 @@ impl LaserScanMsg {
             ranges_m: self
                 .ranges
                 .iter()
-                .map(|&r| if r.is_finite() { f64::from(r) } else { f64::NAN })
+                .map(|&r| {
+                    if r.is_finite() {
+                        f64::from(r)
+                    } else {
+                        f64::NAN
+                    }
+                })
                 .collect(),
             intensities: (!self.intensities.is_empty()
                 && self.intensities.len() == self.ranges.len())
@@ -104,7 +110,13 @@ impl LaserScanMsg {
     /// A message carrying `frame` (ranges as f32; no return as NaN).
     pub fn from_frame(frame: &ScanFrame, stamp_ns: i128, frame_id: &str) -> LaserScanMsg {
         let n = frame.ranges_m.len();
-        let f32_or_inf = |v: f64| if v.is_finite() { v as f32 } else { f32::INFINITY };
+        let f32_or_inf = |v: f64| {
+            if v.is_finite() {
+                v as f32
+            } else {
+                f32::INFINITY
+            }
+        };
         LaserScanMsg {
             stamp_ns,
             frame_id: frame_id.to_string(),
@@ -272,12 +284,10 @@ fn decode_cdr(data: &[u8]) -> Result<LaserScanMsg, String> {
     let little = match header[1] {
         0x00 | 0x02 => false,
         0x01 | 0x03 => true,
-        other => {
-            return Err(format!(
-                "unsupported CDR encapsulation 0x{:02x}{other:02x} (expected CDR little or big endian)",
-                header[0]
-            ))
-        }
+        other => return Err(format!(
+            "unsupported CDR encapsulation 0x{:02x}{other:02x} (expected CDR little or big endian)",
+            header[0]
+        )),
     };
     let mut c = Cursor {
         data,

@@ -11,9 +11,9 @@ use std::io::{Read, Seek};
 use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
 
+use mcap::records::Record;
 use mcap::sans_io::linear_reader::{LinearReadEvent, LinearReader};
 use mcap::sans_io::summary_reader::{SummaryReadEvent, SummaryReader};
-use mcap::records::Record;
 
 use super::{BagFormat, BagReader, Encoding, RawMessage, ReadFilter, TopicInfo};
 use crate::{Error, Result};
@@ -129,8 +129,9 @@ impl McapBag {
             }
             other => {
                 if let Err(e) = other {
-                    bag.warnings
-                        .push(format!("summary section unreadable ({e}): indexed by reading the file"));
+                    bag.warnings.push(format!(
+                        "summary section unreadable ({e}): indexed by reading the file"
+                    ));
                 } else {
                     bag.warnings.push(
                         "no summary section (a recording that was not closed?): indexed by reading the file"
@@ -196,7 +197,8 @@ impl McapBag {
                     reader.notify_read(n);
                 }
                 LinearReadEvent::Record { opcode, data } => {
-                    let record = mcap::parse_record(opcode, data).map_err(|e| mcap_error(&path, e))?;
+                    let record =
+                        mcap::parse_record(opcode, data).map_err(|e| mcap_error(&path, e))?;
                     match record {
                         Record::Schema { header, .. } => {
                             schemas.insert(header.id, header.name);

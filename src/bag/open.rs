@@ -123,8 +123,8 @@ pub fn storage_files(dir: &Path) -> Result<Vec<PathBuf>> {
 /// is missing. Compressed bags (`compression_mode: FILE`) are refused with
 /// the command that decompresses them.
 pub fn metadata_files(text: &str) -> std::result::Result<Vec<String>, String> {
-    let docs = yaml_rust2::YamlLoader::load_from_str(text)
-        .map_err(|e| format!("not valid YAML: {e}"))?;
+    let docs =
+        yaml_rust2::YamlLoader::load_from_str(text).map_err(|e| format!("not valid YAML: {e}"))?;
     let info = docs
         .first()
         .map(|d| &d["rosbag2_bagfile_information"])
@@ -209,7 +209,9 @@ impl BagReader for SplitBag {
             .iter()
             .flat_map(|p| {
                 let name = p.path().display().to_string();
-                p.warnings().into_iter().map(move |w| format!("{name}: {w}"))
+                p.warnings()
+                    .into_iter()
+                    .map(move |w| format!("{name}: {w}"))
             })
             .collect()
     }
@@ -243,7 +245,9 @@ mod tests {
         let plain = "rosbag2_bagfile_information:\n  version: 5\n  storage_identifier: sqlite3\n  relative_file_paths:\n    - a_0.db3\n    - a_1.db3\n  compression_format: ''\n  compression_mode: ''\n";
         assert_eq!(metadata_files(plain).unwrap(), vec!["a_0.db3", "a_1.db3"]);
         let zstd = plain.replace("compression_mode: ''", "compression_mode: FILE");
-        assert!(metadata_files(&zstd).unwrap_err().contains("ros2 bag decompress"));
+        assert!(metadata_files(&zstd)
+            .unwrap_err()
+            .contains("ros2 bag decompress"));
         assert!(metadata_files("foo: 1").unwrap_err().contains("rosbag2"));
         assert!(metadata_files(": : :\n\t-").is_err());
     }

@@ -119,7 +119,10 @@ impl StillDetector {
 
     fn start_run(&mut self, log_time_ns: u64, ranges: &[f64]) {
         self.close_run();
-        self.sum = ranges.iter().map(|&r| if r.is_nan() { 0.0 } else { r }).collect();
+        self.sum = ranges
+            .iter()
+            .map(|&r| if r.is_nan() { 0.0 } else { r })
+            .collect();
         self.count = ranges.iter().map(|&r| u32::from(!r.is_nan())).collect();
         self.run_from = log_time_ns;
         self.run_to = log_time_ns;
@@ -171,8 +174,8 @@ impl StillDetector {
         };
         let still_value = 0.674 * self.noise_m() * (1.0 + 1.0 / n).sqrt();
         let ratio = change / still_value;
-        let moved = change.is_nan()
-            || (change > self.params.floor_m && !(ratio <= self.params.ratio));
+        let moved =
+            change.is_nan() || (change > self.params.floor_m && !(ratio <= self.params.ratio));
         self.timeline.push(TimelinePoint {
             log_time_ns,
             change_m: change,
@@ -261,7 +264,10 @@ pub fn still_windows(
                 .from_ns
                 .saturating_sub(half_p)
                 .max(a.from_ns.saturating_sub(half_a));
-            let to = p.to_ns.saturating_add(half_p).min(a.to_ns.saturating_add(half_a));
+            let to = p
+                .to_ns
+                .saturating_add(half_p)
+                .min(a.to_ns.saturating_add(half_a));
             let w = StillWindow {
                 from_ns: from,
                 to_ns: to,
@@ -348,8 +354,14 @@ mod tests {
         };
         let p_tl = tl(20_000_000, 500);
         let a_tl = tl(100_000_000, 100);
-        let p_runs = [run(0, 4_000_000_000, 200), run(4_020_000_000, 9_980_000_000, 300)];
-        let a_runs = [run(0, 2_000_000_000, 21), run(2_100_000_000, 9_900_000_000, 79)];
+        let p_runs = [
+            run(0, 4_000_000_000, 200),
+            run(4_020_000_000, 9_980_000_000, 300),
+        ];
+        let a_runs = [
+            run(0, 2_000_000_000, 21),
+            run(2_100_000_000, 9_900_000_000, 79),
+        ];
         let w = still_windows((&p_runs, &p_tl), (&a_runs, &a_tl), &StillParams::default());
         assert_eq!(w.len(), 3, "{w:?}");
         // Half periods: 10 ms (positioning), 50 ms (acquisition).

@@ -236,7 +236,8 @@ impl ScanBagWriter {
                 writer.finish().map_err(|e| mcap_err(&path, e))?;
             }
             Sink::Sqlite { conn, .. } => {
-                conn.execute_batch("COMMIT;").map_err(|e| db_err(&path, e))?;
+                conn.execute_batch("COMMIT;")
+                    .map_err(|e| db_err(&path, e))?;
             }
             Sink::Ros1(writer) => writer.finish()?,
         }
@@ -321,7 +322,12 @@ pub fn write_drive(
     let frame_ids = ["laser_positioning", "laser_acquisition"];
     let mut intervals = Vec::new();
     let mut t0 = spec.start_ns as f64;
-    let seg = |writer: &mut ScanBagWriter, t0: f64, secs: f64, capture: &crate::scan::Capture, moving: bool| -> Result<()> {
+    let seg = |writer: &mut ScanBagWriter,
+               t0: f64,
+               secs: f64,
+               capture: &crate::scan::Capture,
+               moving: bool|
+     -> Result<()> {
         let mut events: Vec<(f64, usize, usize)> = Vec::new();
         for (k, rate) in [spec.rate_hz.0, spec.rate_hz.1].into_iter().enumerate() {
             let n = (secs * rate).round() as usize;

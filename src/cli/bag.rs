@@ -75,10 +75,7 @@ fn progress(label: &str) -> impl FnMut(f64) + '_ {
 
 pub fn run_topics(args: TopicsArgs) -> anyhow::Result<()> {
     let mut bag = open_bag(&args.bag)?;
-    let summary = summarise(
-        bag.as_mut(),
-        &mut Control::new(progress("reading"), None),
-    )?;
+    let summary = summarise(bag.as_mut(), &mut Control::new(progress("reading"), None))?;
     let start = summary.start_ns.unwrap_or(0);
     println!(
         "{}: {}, {:.3} s{}",
@@ -116,7 +113,11 @@ pub fn run_topics(args: TopicsArgs) -> anyhow::Result<()> {
             t.name,
             t.messages,
             t.rate_hz.map_or("-".into(), |r| format!("{r:.2}")),
-            if t.frame_id.is_empty() { "-" } else { &t.frame_id },
+            if t.frame_id.is_empty() {
+                "-"
+            } else {
+                &t.frame_id
+            },
             beams,
             format!(
                 "{:.2}..{:.2}",
@@ -151,10 +152,7 @@ pub fn run_import(args: ImportArgs) -> anyhow::Result<()> {
     let start = bag.time_span_ns().map_or(0, |s| s.0);
     if let (Some(from), Some(to)) = (args.from, args.to) {
         let window = (resolve_time_ns(start, from)?, resolve_time_ns(start, to)?);
-        anyhow::ensure!(
-            window.0 <= window.1,
-            "--from {from} is after --to {to}"
-        );
+        anyhow::ensure!(window.0 <= window.1, "--from {from} is after --to {to}");
         let capture = read_window(
             bag.as_mut(),
             &topics,

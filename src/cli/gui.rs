@@ -22,6 +22,9 @@ pub struct GuiArgs {
     /// theme, autosaved session): a run that leaves no trace.
     #[arg(long)]
     pub no_config: bool,
+    /// A ROS bag (file or rosbag2 directory) to open in the bag window.
+    #[arg(long)]
+    pub bag: Option<PathBuf>,
 }
 
 pub fn run(args: GuiArgs) -> anyhow::Result<()> {
@@ -37,5 +40,6 @@ pub fn run(args: GuiArgs) -> anyhow::Result<()> {
         restore: !args.no_restore,
         config_dir,
         show_frame_time: true,
+        bag: args.bag,
     })
 }

@@ -29,6 +29,8 @@ pub struct AppOptions {
     pub config_dir: Option<PathBuf>,
     /// Show the frame time in the status bar (off for image snapshots).
     pub show_frame_time: bool,
+    /// A ROS bag to open in the bag window.
+    pub bag: Option<PathBuf>,
 }
 
 /// Replies of the app's own jobs (dialogs, its settings file).
@@ -93,6 +95,12 @@ impl CalibApp {
             if let Some(path) = app.config.as_ref().and_then(|c| c.session_to_restore()) {
                 app.push(ModelCommand::LoadSession(path));
             }
+        }
+        if let Some(bag) = options.bag {
+            app.panels.bag.open = true;
+            app.push(ModelCommand::Bag(crate::gui::command::BagCommand::Open(
+                bag,
+            )));
         }
         app.apply_queued();
         app

@@ -32,6 +32,8 @@ pub enum DialogPurpose {
     BagFolder,
     /// Where imported windows are written.
     BagOutDir,
+    /// Where a robot-stack export goes.
+    ExportAs,
 }
 
 /// A change to the open ROS bag.
@@ -52,10 +54,15 @@ pub enum BagCommand {
     /// Tick or untick window `index` for the import.
     UseWindow(usize, bool),
     /// Add a window by hand (log time, ns).
-    AddWindow { from_ns: u64, to_ns: u64 },
+    AddWindow {
+        from_ns: u64,
+        to_ns: u64,
+    },
     RemoveWindow(usize),
     /// Write the ticked windows as capture directories under `out` and load them.
-    Import { out: PathBuf },
+    Import {
+        out: PathBuf,
+    },
     /// Stop the running bag job.
     Cancel,
     /// Close the bag.
@@ -103,6 +110,13 @@ pub enum ModelCommand {
     SetEstimateRangeOffsets(bool),
     /// Write the result file of the current joint solve.
     ExportResult(PathBuf),
+    /// Write the current result in a robot-stack format (the CLI's `export`).
+    ExportAs {
+        format: crate::export::ExportFormat,
+        path: PathBuf,
+    },
+    /// The TF frame names of the ROS exports.
+    SetExportFrames(crate::export::Frames),
     SaveSession(PathBuf),
     LoadSession(PathBuf),
     /// Something about the open ROS bag.

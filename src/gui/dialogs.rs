@@ -27,6 +27,10 @@ pub fn pick(purpose: DialogPurpose) -> Option<PathBuf> {
         DialogPurpose::ExportResult => json(d.set_title("Export the result"))
             .set_file_name("calibration.json")
             .save_file(),
+        DialogPurpose::ExportAs => d
+            .set_title("Export for the robot stack")
+            .set_file_name("rig.urdf")
+            .save_file(),
         DialogPurpose::BagFile => d
             .set_title("Open a ROS bag")
             .add_filter("ROS bags", &["bag", "mcap", "db3"])
@@ -34,8 +38,6 @@ pub fn pick(purpose: DialogPurpose) -> Option<PathBuf> {
         DialogPurpose::BagFolder => d
             .set_title("Open a rosbag2 directory (with metadata.yaml)")
             .pick_folder(),
-        DialogPurpose::BagOutDir => d
-            .set_title("Where the imported captures go")
-            .pick_folder(),
+        DialogPurpose::BagOutDir => d.set_title("Where the imported captures go").pick_folder(),
     }
 }

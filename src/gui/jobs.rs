@@ -249,4 +249,3 @@ fn judge_views(faces: &[&FacePoints], rough: &Isometry3<f64>, r: &Refinement) ->
         })
         .collect()
 }
-

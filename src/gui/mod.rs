@@ -21,8 +21,8 @@ pub use app::{AppOptions, CalibApp, UiReply};
 pub use command::{CaptureId, Command, ModelCommand, UiCommand};
 pub use panels::{
     clipboard_matrix, clipboard_pose, default_out_dir, CentralTab, JudgeMode, BAG_WINDOW_TITLE,
-    ESTIMATE_OFFSETS_LABEL, EXPORT_LABEL, IMPORT_LABEL,
-    H0_LABEL, LEVEL_LABEL, PLAUSIBLE_TEXT, RESULT_HEADING, SIXDOF_LABEL,
+    ESTIMATE_OFFSETS_LABEL, EXPORT_AS_LABEL, EXPORT_LABEL, H0_LABEL, IMPORT_LABEL, LEVEL_LABEL,
+    PLAUSIBLE_TEXT, REPORT_LABEL, RESULT_HEADING, SIXDOF_LABEL,
 };
 pub use widgets::TOTAL_SIGMA_LABEL;
 

@@ -3,6 +3,7 @@
 pub mod assignment_file;
 pub mod atomic;
 pub mod capture_dir;
+mod nullable;
 pub mod result_budget;
 pub mod result_file;
 mod result_refined;

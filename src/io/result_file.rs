@@ -80,11 +80,15 @@ pub struct PlacementRecord {
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 pub struct RefinedPlacementRecord {
     pub observations: usize,
-    /// RMS range residual (m) of the positioning and acquisition beams.
+    /// RMS range residual (m) of the positioning and acquisition beams
+    /// (`null`: none, e.g. the positioning lidar in 6-DoF mode).
+    #[serde(deserialize_with = "super::nullable::array_or_nan")]
     pub residual_rms_m: [f64; 2],
     /// RMS of the residuals in units of their sigma (≈ 1 when the noise model fits).
+    #[serde(deserialize_with = "super::nullable::f64_or_nan")]
     pub normalized_rms: f64,
     /// Mean distance of the acquisition points to the refined faces (m): A, B, C, all.
+    #[serde(deserialize_with = "super::nullable::array_or_nan")]
     pub f_cop_m: [f64; 4],
     pub outlier: bool,
     /// The estimated target pose (vertex, x along A, y along B, z up) in the positioning frame.

@@ -223,6 +223,16 @@ pub struct Session {
     /// Index of the capture shown.
     #[serde(default)]
     pub selected: Option<usize>,
+    /// TF frame names for the ROS exports (parent, child); `None`: the defaults.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub export_frames: Option<SessionFrames>,
+}
+
+/// The parent and child frame names of the exported transform.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct SessionFrames {
+    pub parent: String,
+    pub child: String,
 }
 
 impl Default for Session {
@@ -232,6 +242,7 @@ impl Default for Session {
             captures: Vec::new(),
             rough: None,
             rough_file: None,
+            export_frames: None,
             settings: SessionSettings::default(),
             selected: None,
         }

@@ -19,6 +19,7 @@ pub fn options(captures: Vec<PathBuf>) -> AppOptions {
         restore: false,
         config_dir: None,
         show_frame_time: false,
+        bag: None,
     }
 }
 

@@ -148,6 +148,8 @@ impl Model {
                 }
             }
             ModelCommand::ExportResult(path) => self.export(path),
+            ModelCommand::ExportAs { format, path } => self.export_as(format, path),
+            ModelCommand::SetExportFrames(frames) => s.export_frames = frames,
             ModelCommand::SaveSession(path) => {
                 let session = self.to_session();
                 self.worker.run(
@@ -464,6 +466,47 @@ impl Model {
             },
             move |error| ModelReply::ResultWritten {
                 generation,
+                path: p.clone(),
+                result: Err(error),
+            },
+        );
+    }
+
+    /// Writes the current result as `format` through the core's export (the
+    /// CLI's `export`): point clouds and the report read the captures the
+    /// result names.
+    fn export_as(&mut self, format: crate::export::ExportFormat, path: PathBuf) {
+        let s = &mut self.state;
+        let Some(joint) = s.current_joint().cloned() else {
+            s.error("nothing to export: solve the captures first");
+            return;
+        };
+        let frames = s.export_frames.clone();
+        let p = path.clone();
+        self.worker.run(
+            "exporting",
+            move |_| {
+                let result = &joint.result;
+                let placements = format
+                    .uses_captures()
+                    .then(|| crate::export::ExportPlacements::load(result, None));
+                let written = crate::export::write_export(
+                    result,
+                    format,
+                    &frames,
+                    placements.as_ref(),
+                    &path,
+                )
+                .map(|()| placements.map(|p| p.missing).unwrap_or_default())
+                .map_err(|e| e.to_string());
+                ModelReply::Exported {
+                    format,
+                    path,
+                    result: written,
+                }
+            },
+            move |error| ModelReply::Exported {
+                format,
                 path: p.clone(),
                 result: Err(error),
             },

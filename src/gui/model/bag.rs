@@ -8,8 +8,8 @@ use std::sync::Arc;
 use super::bag_state::{guess_topics, BagJob, BagJobKind, BagState, BagWindow};
 use super::reply::{BagReply, ModelReply};
 use super::Model;
-use crate::gui::command::BagCommand;
 use crate::gui::bag_jobs as jobs;
+use crate::gui::command::BagCommand;
 use crate::io::session::CaptureSource;
 
 impl Model {
@@ -61,7 +61,8 @@ impl Model {
     }
 
     fn scan_bag(&mut self) {
-        let (Some(path), Some(topics)) = (self.state.bag.path.clone(), self.state.bag.topics.clone())
+        let (Some(path), Some(topics)) =
+            (self.state.bag.path.clone(), self.state.bag.topics.clone())
         else {
             return;
         };
@@ -125,7 +126,8 @@ impl Model {
             BagCommand::Import { out } => {
                 let bag = &self.state.bag;
                 let (Some(path), Some(topics)) = (bag.path.clone(), bag.topics.clone()) else {
-                    self.state.error("open a bag and choose its two topics first");
+                    self.state
+                        .error("open a bag and choose its two topics first");
                     return;
                 };
                 let windows = bag.used_windows();
@@ -178,8 +180,7 @@ impl Model {
                     self.state.info(format!("{name}: {w}"));
                 }
                 self.state.bag.summary = Some(summary);
-                self.state
-                    .info(format!("{name}: {n} LaserScan topic(s)"));
+                self.state.info(format!("{name}: {n} LaserScan topic(s)"));
                 match guess {
                     Some(topics) if topics.positioning != topics.acquisition => {
                         self.state.bag.topics = Some(topics);
@@ -215,7 +216,11 @@ impl Model {
                 let dirs: Vec<_> = done.iter().filter_map(|w| w.dir.clone()).collect();
                 for w in &done {
                     if w.dir.is_none() {
-                        self.state.error(format!("window {:.3} s: {}", w.window.0 as f64 * 1e-9, w.summary));
+                        self.state.error(format!(
+                            "window {:.3} s: {}",
+                            w.window.0 as f64 * 1e-9,
+                            w.summary
+                        ));
                     }
                 }
                 self.state.bag.imported = done;

@@ -18,12 +18,12 @@ use std::sync::Arc;
 
 use nalgebra::Isometry3;
 
+pub use bag_state::{guess_topics, BagJob, BagJobKind, BagState, BagWindow};
 pub use capture::{
     Analysis, AnalysisKey, AssignmentOrigin, CaptureEntry, CaptureStatus, Job, LoadState, SolveKey,
     SolveOutcome,
 };
 pub use joint_state::{Joint, JointKey, LeftOut};
-pub use bag_state::{guess_topics, BagJob, BagJobKind, BagState, BagWindow};
 pub use reply::{BagReply, ModelReply};
 
 use super::command::{CaptureId, ModelCommand};
@@ -82,6 +82,10 @@ pub struct AppState {
     pub solve_pressed: Option<std::time::Instant>,
     /// The open ROS bag.
     pub bag: BagState,
+    /// Robot-stack exports written (format, file), newest last.
+    pub last_exports: Vec<(crate::export::ExportFormat, PathBuf)>,
+    /// TF frame names of the ROS exports (kept in the session).
+    pub export_frames: crate::export::Frames,
 }
 
 impl Default for AppState {
@@ -104,6 +108,8 @@ impl Default for AppState {
             rough_pending: false,
             solve_pressed: None,
             bag: BagState::default(),
+            export_frames: crate::export::Frames::default(),
+            last_exports: Vec::new(),
         }
     }
 }

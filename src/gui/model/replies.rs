@@ -150,6 +150,20 @@ impl Model {
                 Err(e) => s.error(e),
             },
             ModelReply::Failed { error } => s.error(error),
+            ModelReply::Exported {
+                format,
+                path,
+                result,
+            } => match result {
+                Ok(missing) => {
+                    s.info(format!("{format} written to {}", path.display()));
+                    for m in missing {
+                        s.error(format!("{}: {m}", path.display()));
+                    }
+                    s.last_exports.push((format, path));
+                }
+                Err(e) => s.error(format!("{format} not written: {e}")),
+            },
         }
     }
 

@@ -66,6 +66,12 @@ pub enum ModelReply {
         path: PathBuf,
         result: Result<(), String>,
     },
+    /// A robot-stack export was written (with the captures it could not load), or not.
+    Exported {
+        format: crate::export::ExportFormat,
+        path: PathBuf,
+        result: Result<Vec<String>, String>,
+    },
     SessionWritten {
         path: PathBuf,
         result: Result<(), String>,

@@ -33,6 +33,12 @@ impl Model {
             selected: s
                 .selected
                 .and_then(|id| s.captures.iter().position(|c| c.id == id)),
+            export_frames: (s.export_frames != crate::export::Frames::default()).then(|| {
+                crate::io::session::SessionFrames {
+                    parent: s.export_frames.parent.clone(),
+                    child: s.export_frames.child.clone(),
+                }
+            }),
         }
     }
 
@@ -49,6 +55,14 @@ impl Model {
             (None, None) => None,
         };
         s.settings = session.settings;
+        s.export_frames = session
+            .export_frames
+            .as_ref()
+            .map(|f| crate::export::Frames {
+                parent: f.parent.clone(),
+                child: f.child.clone(),
+            })
+            .unwrap_or_default();
         s.unsaved_result = false;
         s.joint = None;
         for c in session.captures {

@@ -79,7 +79,12 @@ impl BagPanel {
 
     fn contents(&mut self, ui: &mut egui::Ui, bag: &BagState, out: &mut CommandSink) {
         ui.horizontal(|ui| {
-            path_field(ui, "Bag", &mut self.path, ".bag, .mcap, .db3 or a rosbag2 directory");
+            path_field(
+                ui,
+                "Bag",
+                &mut self.path,
+                ".bag, .mcap, .db3 or a rosbag2 directory",
+            );
         });
         ui.horizontal(|ui| {
             let path = self.path.trim().to_string();
@@ -101,7 +106,11 @@ impl BagPanel {
                 ui.add(
                     egui::ProgressBar::new(job.fraction as f32)
                         .desired_width(320.0)
-                        .text(format!("{} {:.0}%", job.kind.describe(), job.fraction * 100.0)),
+                        .text(format!(
+                            "{} {:.0}%",
+                            job.kind.describe(),
+                            job.fraction * 100.0
+                        )),
                 );
                 if ui.button("Cancel").clicked() {
                     out.push(ModelCommand::Bag(BagCommand::Cancel));
@@ -146,10 +155,8 @@ impl BagPanel {
         });
         let before = topics.clone();
         ui.horizontal(|ui| {
-            ui.label("Positioning lidar");
-            combo(ui, "bag_positioning", &mut topics.positioning, &names);
-            ui.label("Acquisition lidar");
-            combo(ui, "bag_acquisition", &mut topics.acquisition, &names);
+            combo(ui, "positioning lidar", &mut topics.positioning, &names);
+            combo(ui, "acquisition lidar", &mut topics.acquisition, &names);
         });
         if topics != before && !topics.positioning.is_empty() && !topics.acquisition.is_empty() {
             out.push(ModelCommand::Bag(BagCommand::SetTopics(topics.clone())));
@@ -185,12 +192,25 @@ impl BagPanel {
             ui.end_row();
             for (k, w) in bag.windows.iter().enumerate() {
                 let mut used = w.used;
-                if ui.checkbox(&mut used, format!("window {}", k + 1)).changed() {
+                if ui
+                    .checkbox(&mut used, format!("window {}", k + 1))
+                    .changed()
+                {
                     out.push(ModelCommand::Bag(BagCommand::UseWindow(k, used)));
                 }
                 let (mut from, mut to) = (secs(bag, w.from_ns), secs(bag, w.to_ns));
-                let a = ui.add(egui::DragValue::new(&mut from).speed(0.01).max_decimals(3).suffix(" s"));
-                let b = ui.add(egui::DragValue::new(&mut to).speed(0.01).max_decimals(3).suffix(" s"));
+                let a = ui.add(
+                    egui::DragValue::new(&mut from)
+                        .speed(0.01)
+                        .max_decimals(3)
+                        .suffix(" s"),
+                );
+                let b = ui.add(
+                    egui::DragValue::new(&mut to)
+                        .speed(0.01)
+                        .max_decimals(3)
+                        .suffix(" s"),
+                );
                 if a.changed() || b.changed() {
                     out.push(ModelCommand::Bag(BagCommand::SetWindow {
                         index: k,
@@ -244,9 +264,13 @@ impl BagPanel {
     }
 }
 
-fn combo(ui: &mut egui::Ui, id: &str, value: &mut String, names: &[String]) {
-    egui::ComboBox::from_id_salt(id)
-        .selected_text(if value.is_empty() { "choose" } else { value.as_str() })
+fn combo(ui: &mut egui::Ui, label: &str, value: &mut String, names: &[String]) {
+    egui::ComboBox::from_label(label)
+        .selected_text(if value.is_empty() {
+            "choose"
+        } else {
+            value.as_str()
+        })
         .width(200.0)
         .show_ui(ui, |ui| {
             for name in names {
@@ -275,7 +299,7 @@ fn timeline_plot(ui: &mut egui::Ui, bag: &BagState, timeline: &Timeline) {
         .allow_scroll(false)
         .legend(egui_plot::Legend::default())
         .show(ui, |plot_ui| {
-            for (k, w) in bag.windows.iter().enumerate() {
+            for w in &bag.windows {
                 let (a, b) = (secs(bag, w.from_ns), secs(bag, w.to_ns));
                 let color = if w.used {
                     Color32::from_rgb(40, 170, 80)
@@ -284,7 +308,11 @@ fn timeline_plot(ui: &mut egui::Ui, bag: &BagState, timeline: &Timeline) {
                 };
                 plot_ui.polygon(
                     Polygon::new(
-                        format!("window {}", k + 1),
+                        if w.used {
+                            "ticked windows"
+                        } else {
+                            "unticked windows"
+                        },
                         PlotPoints::from(vec![[a, 0.0], [b, 0.0], [b, cap], [a, cap]]),
                     )
                     .fill_color(color.gamma_multiply(0.18))
@@ -292,7 +320,15 @@ fn timeline_plot(ui: &mut egui::Ui, bag: &BagState, timeline: &Timeline) {
                     .allow_hover(false),
                 );
             }
-            plot_ui.line(line(&timeline.positioning.points, &format!("positioning {}", timeline.positioning.topic), POSITIONING_COLOR));
-            plot_ui.line(line(&timeline.acquisition.points, &format!("acquisition {}", timeline.acquisition.topic), ACQUISITION_COLOR));
+            plot_ui.line(line(
+                &timeline.positioning.points,
+                &format!("positioning {}", timeline.positioning.topic),
+                POSITIONING_COLOR,
+            ));
+            plot_ui.line(line(
+                &timeline.acquisition.points,
+                &format!("acquisition {}", timeline.acquisition.topic),
+                ACQUISITION_COLOR,
+            ));
         });
 }

@@ -9,6 +9,7 @@ mod assignment;
 mod bag;
 mod captures;
 mod context;
+mod export;
 mod joint;
 mod judge;
 mod menu;
@@ -25,6 +26,7 @@ use std::path::PathBuf;
 pub use assignment::PLAUSIBLE_TEXT;
 pub use bag::{default_out_dir, BAG_WINDOW_TITLE, IMPORT_LABEL};
 pub use context::ViewContext;
+pub use export::{EXPORT_AS_LABEL, REPORT_LABEL};
 pub use judge::JudgeMode;
 pub use result::{
     clipboard_matrix, clipboard_pose, ESTIMATE_OFFSETS_LABEL, EXPORT_LABEL, LEVEL_LABEL,
@@ -58,6 +60,7 @@ pub struct Panels {
     pub result: result::ResultPanel,
     pub judge: judge::JudgePanel,
     pub bag: bag::BagPanel,
+    pub export: export::ExportPanel,
 }
 
 impl Default for Panels {
@@ -77,6 +80,7 @@ impl Default for Panels {
             result: result::ResultPanel::default(),
             judge: judge::JudgePanel::default(),
             bag: bag::BagPanel::default(),
+            export: export::ExportPanel::default(),
         }
     }
 }
@@ -112,6 +116,7 @@ impl Panels {
                     .id_salt("right")
                     .show(ui, |ui| {
                         self.result.ui(ui, cx, out);
+                        self.export.ui(ui, cx, &self.result.export_path, out);
                         ui.separator();
                         self.assignment.ui(ui, cx, out);
                         ui.separator();
@@ -174,7 +179,18 @@ impl Panels {
             DialogPurpose::BagFile | DialogPurpose::BagFolder => {
                 self.bag.path = text;
                 self.bag.open = true;
-                Some(ModelCommand::Bag(crate::gui::command::BagCommand::Open(path)))
+                Some(ModelCommand::Bag(crate::gui::command::BagCommand::Open(
+                    path,
+                )))
+            }
+            DialogPurpose::ExportAs => {
+                self.export.format =
+                    crate::export::ExportFormat::from_path(&path).unwrap_or(self.export.format);
+                self.export.path = text;
+                Some(ModelCommand::ExportAs {
+                    format: self.export.format,
+                    path,
+                })
             }
             DialogPurpose::BagOutDir => {
                 self.bag.out_dir = text;
