@@ -57,7 +57,7 @@ fn read_with(
     let mut seen = 0u64;
     bag.read(filter, &mut |m| {
         seen += 1;
-        if seen % 64 == 0 {
+        if seen.is_multiple_of(64) {
             if control.cancelled() {
                 cancelled = true;
                 return ControlFlow::Break(());

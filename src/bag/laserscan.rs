@@ -284,10 +284,12 @@ fn decode_cdr(data: &[u8]) -> Result<LaserScanMsg, String> {
     let little = match header[1] {
         0x00 | 0x02 => false,
         0x01 | 0x03 => true,
-        other => return Err(format!(
+        other => {
+            return Err(format!(
             "unsupported CDR encapsulation 0x{:02x}{other:02x} (expected CDR little or big endian)",
             header[0]
-        )),
+        ))
+        }
     };
     let mut c = Cursor {
         data,

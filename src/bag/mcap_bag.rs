@@ -86,7 +86,7 @@ impl McapBag {
         let mut file = File::open(path).map_err(|e| Error::io(path, e))?;
         let mut magic = [0u8; 8];
         let n = file.read(&mut magic).map_err(|e| Error::io(path, e))?;
-        if n < 8 || &magic != mcap::MAGIC {
+        if n < 8 || magic != *mcap::MAGIC {
             return Err(Error::format(
                 path,
                 "not an MCAP file (it does not start with the MCAP magic bytes)",

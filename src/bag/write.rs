@@ -54,7 +54,7 @@ impl BagKind {
 
 enum Sink {
     Mcap {
-        writer: mcap::Writer<BufWriter<std::fs::File>>,
+        writer: Box<mcap::Writer<BufWriter<std::fs::File>>>,
         schema: u16,
     },
     Sqlite {
@@ -103,7 +103,10 @@ impl ScanBagWriter {
                         laserscan::ros2_schema().as_bytes(),
                     )
                     .map_err(|e| mcap_err(path, e))?;
-                Sink::Mcap { writer, schema }
+                Sink::Mcap {
+                    writer: Box::new(writer),
+                    schema,
+                }
             }
             BagKind::Sqlite => {
                 if path.exists() {

@@ -60,6 +60,10 @@ fn full_session() -> Session {
         rough_file: Some(PathBuf::from("scans/rough.json")),
         settings,
         selected: Some(1),
+        export_frames: Some(SessionFrames {
+            parent: "base_laser".into(),
+            child: "tilt_laser".into(),
+        }),
     }
 }
 
