@@ -74,7 +74,10 @@ pub struct StillDetector {
     run_from: u64,
     run_to: u64,
     run_frames: usize,
+    /// Recent pair estimates of σ, every frame (moving ones too).
     noise: Vec<f64>,
+    /// Pair estimates from frames judged still (the σ once there are a few).
+    still_noise: Vec<f64>,
     timeline: Vec<TimelinePoint>,
     runs: Vec<StillRun>,
 }
@@ -90,8 +93,10 @@ fn median(v: &mut [f64]) -> f64 {
 
 /// Fewest beams valid in both for a comparison.
 const MIN_BEAMS: usize = 5;
-/// Noise estimates kept (the median of these is σ).
+/// Noise estimates kept.
 const NOISE_WINDOW: usize = 64;
+/// Still-frame estimates needed before they alone give σ.
+const MIN_STILL_ESTIMATES: usize = 5;
 
 impl StillDetector {
     pub fn new(params: StillParams) -> StillDetector {
@@ -101,10 +106,22 @@ impl StillDetector {
         }
     }
 
-    /// σ of one beam's range, as measured so far (m).
+    /// σ of one beam's range, as measured so far (m): the median of the
+    /// estimates from still frames once there are a few, else the lower
+    /// quartile of all recent ones (moving pairs are large: the lower
+    /// quartile stays at the noise while fewer than three in four move).
     pub fn noise_m(&self) -> f64 {
+        if self.still_noise.len() >= MIN_STILL_ESTIMATES {
+            let mut v = self.still_noise.clone();
+            return median(&mut v);
+        }
         let mut v = self.noise.clone();
-        median(&mut v)
+        if v.is_empty() {
+            return f64::NAN;
+        }
+        let k = v.len() / 4;
+        let (_, q, _) = v.select_nth_unstable_by(k, f64::total_cmp);
+        *q
     }
 
     fn close_run(&mut self) {
@@ -151,7 +168,7 @@ impl StillDetector {
             .filter(|(a, b)| !a.is_nan() && !b.is_nan())
             .map(|(a, b)| (a - b).abs())
             .collect();
-        if pair.len() >= MIN_BEAMS {
+        let pair_sigma = if pair.len() >= MIN_BEAMS {
             let s = 1.4826 * median(&mut pair) / std::f64::consts::SQRT_2;
             if s.is_finite() {
                 self.noise.push(s);
@@ -159,7 +176,10 @@ impl StillDetector {
                     self.noise.remove(0);
                 }
             }
-        }
+            s
+        } else {
+            f64::NAN
+        };
         let n = f64::from(self.run_frames as u32);
         let mut dev: Vec<f64> = ranges
             .iter()
@@ -195,6 +215,12 @@ impl StillDetector {
             }
             self.run_to = log_time_ns;
             self.run_frames += 1;
+            if pair_sigma.is_finite() {
+                self.still_noise.push(pair_sigma);
+                if self.still_noise.len() > NOISE_WINDOW {
+                    self.still_noise.remove(0);
+                }
+            }
         }
     }
 
@@ -332,6 +358,34 @@ mod tests {
         assert_eq!(runs.len(), 2, "{runs:?}");
         assert_eq!((runs[0].frames, runs[1].frames), (60, 40));
         assert!(timeline[60].breaks);
+    }
+
+    #[test]
+    fn long_motion_does_not_inflate_the_noise() {
+        // 80 frames driving (every beam 3 cm farther each frame), 100 still, 80 driving.
+        let still = frames(100, None, 3);
+        let mut d = StillDetector::new(StillParams::default());
+        let mut t = 0u64;
+        let mut push = |d: &mut StillDetector, f: &[f64]| {
+            d.push(t, f);
+            t += 20_000_000;
+        };
+        for k in 0..80 {
+            let f: Vec<f64> = still[0].iter().map(|r| r + 0.03 * k as f64).collect();
+            push(&mut d, &f);
+        }
+        for f in &still {
+            push(&mut d, f);
+        }
+        for k in 0..80 {
+            let f: Vec<f64> = still[0].iter().map(|r| r + 0.03 * k as f64 + 0.5).collect();
+            push(&mut d, &f);
+        }
+        let (_, runs, noise) = d.finish();
+        assert!((noise - 0.0115).abs() < 0.003, "noise {noise}");
+        let long: Vec<_> = runs.iter().filter(|r| r.frames >= 10).collect();
+        assert_eq!(long.len(), 1, "{runs:?}");
+        assert!(long[0].frames >= 99, "{:?}", long[0]);
     }
 
     #[test]

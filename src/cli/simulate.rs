@@ -58,6 +58,11 @@ pub struct SimulateArgs {
     /// override single effects.
     #[arg(long)]
     pub realistic: bool,
+    /// Also write the placements as a ROS bag of a rig that stops at each
+    /// (50 Hz positioning, 10 Hz acquisition, moving in between), by the
+    /// file's extension: .mcap (zstd), .db3 (SQLite3) or .bag (ROS 1, lz4).
+    #[arg(long)]
+    pub bag: Option<PathBuf>,
     /// Bound of the drawn range offsets with --realistic (m).
     #[arg(long, value_name = "M", default_value_t = 0.010)]
     pub realistic_offset_max: f64,
@@ -180,6 +185,9 @@ pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
     let elapsed = started.elapsed();
     write_simulation_with(&args.out, &sim, &options)
         .with_context(|| format!("writing the simulation to {}", args.out.display()))?;
+    if let Some(bag) = &args.bag {
+        write_bag(bag, &sim)?;
+    }
 
     let show = |label: &str, pose: &Pose| {
         let [x, y, z] = pose.xyz_m;
@@ -255,5 +263,36 @@ pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
         println!("wrote each capture's assignment.json from the truth labels");
     }
     println!("wrote {}", args.out.display());
+    Ok(())
+}
+
+/// The simulated placements as the bag a real rig would have recorded.
+fn write_bag(
+    path: &std::path::Path,
+    sim: &dual_lidar_calib::sim::Simulation,
+) -> anyhow::Result<()> {
+    use dual_lidar_calib::bag::ros1::Ros1Compression;
+    use dual_lidar_calib::bag::write::{write_drive, BagKind, DriveSpec, McapCompression};
+    let kind = match path.extension().and_then(|e| e.to_str()) {
+        Some("mcap") => BagKind::Mcap(McapCompression::Zstd),
+        Some("db3") => BagKind::Sqlite,
+        Some("bag") => BagKind::Ros1(Ros1Compression::Lz4),
+        _ => anyhow::bail!(
+            "{}: --bag wants a .mcap, .db3 or .bag file name",
+            path.display()
+        ),
+    };
+    let captures: Vec<_> = sim.captures.iter().map(|c| c.capture.clone()).collect();
+    let spec = DriveSpec::default();
+    let stills = write_drive(path, kind, &captures, &spec)
+        .with_context(|| format!("writing the bag {}", path.display()))?;
+    println!(
+        "bag {}: {} still windows of {:.0} s on {} and {}",
+        path.display(),
+        stills.len(),
+        spec.still_s,
+        spec.positioning_topic,
+        spec.acquisition_topic
+    );
     Ok(())
 }
