@@ -74,7 +74,8 @@ pub struct StillDetector {
     run_from: u64,
     run_to: u64,
     run_frames: usize,
-    /// Recent pair estimates of σ, every frame (moving ones too).
+    /// Recent estimates of σ from each frame alone (second differences
+    /// along the scan: blind to motion, biased up a little by edges).
     noise: Vec<f64>,
     /// Pair estimates from frames judged still (the σ once there are a few).
     still_noise: Vec<f64>,
@@ -107,21 +108,17 @@ impl StillDetector {
     }
 
     /// σ of one beam's range, as measured so far (m): the median of the
-    /// estimates from still frames once there are a few, else the lower
-    /// quartile of all recent ones (moving pairs are large: the lower
-    /// quartile stays at the noise while fewer than three in four move).
+    /// estimates from consecutive still frames once there are a few; before
+    /// that, the median of each frame's own estimate (second differences of
+    /// neighbouring beams, `1.4826 · median|r₋ − 2r + r₊| / √6`), which
+    /// motion does not inflate.
     pub fn noise_m(&self) -> f64 {
-        if self.still_noise.len() >= MIN_STILL_ESTIMATES {
-            let mut v = self.still_noise.clone();
-            return median(&mut v);
-        }
-        let mut v = self.noise.clone();
-        if v.is_empty() {
-            return f64::NAN;
-        }
-        let k = v.len() / 4;
-        let (_, q, _) = v.select_nth_unstable_by(k, f64::total_cmp);
-        *q
+        let mut v = if self.still_noise.len() >= MIN_STILL_ESTIMATES {
+            self.still_noise.clone()
+        } else {
+            self.noise.clone()
+        };
+        median(&mut v)
     }
 
     fn close_run(&mut self) {
@@ -149,6 +146,20 @@ impl StillDetector {
     /// Takes one frame: its log time and its ranges (NaN: no return).
     pub fn push(&mut self, log_time_ns: u64, ranges: &[f64]) {
         let valid = ranges.iter().filter(|r| !r.is_nan()).count() as u32;
+        let mut second: Vec<f64> = ranges
+            .windows(3)
+            .filter(|w| w.iter().all(|r| !r.is_nan()))
+            .map(|w| (w[0] - 2.0 * w[1] + w[2]).abs())
+            .collect();
+        if second.len() >= MIN_BEAMS {
+            let s = 1.4826 * median(&mut second) / 6f64.sqrt();
+            if s.is_finite() {
+                self.noise.push(s);
+                if self.noise.len() > NOISE_WINDOW {
+                    self.noise.remove(0);
+                }
+            }
+        }
         let same_beams = self.sum.len() == ranges.len() && self.run_frames > 0;
         if !same_beams {
             self.timeline.push(TimelinePoint {
@@ -169,14 +180,7 @@ impl StillDetector {
             .map(|(a, b)| (a - b).abs())
             .collect();
         let pair_sigma = if pair.len() >= MIN_BEAMS {
-            let s = 1.4826 * median(&mut pair) / std::f64::consts::SQRT_2;
-            if s.is_finite() {
-                self.noise.push(s);
-                if self.noise.len() > NOISE_WINDOW {
-                    self.noise.remove(0);
-                }
-            }
-            s
+            1.4826 * median(&mut pair) / std::f64::consts::SQRT_2
         } else {
             f64::NAN
         };

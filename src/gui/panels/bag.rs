@@ -70,7 +70,8 @@ impl BagPanel {
         let mut open = self.open;
         egui::Window::new(BAG_WINDOW_TITLE)
             .open(&mut open)
-            .default_size([760.0, 560.0])
+            .default_size([720.0, 640.0])
+            .max_width(900.0)
             .resizable(true)
             .vscroll(true)
             .show(ctx, |ui| self.contents(ui, bag, out));
@@ -291,7 +292,7 @@ fn timeline_plot(ui: &mut egui::Ui, bag: &BagState, timeline: &Timeline) {
         Line::new(name.to_string(), PlotPoints::from(pts)).color(color)
     };
     Plot::new("bag_timeline")
-        .height(170.0)
+        .height(140.0)
         .x_axis_label("time from the bag's start (s)")
         .y_axis_label("change / noise")
         .include_y(0.0)
