@@ -340,3 +340,135 @@ fn the_real_bags_import_with_their_counts_angles_and_ranges() {
         }
     }
 }
+
+const BIN: &str = env!("CARGO_BIN_EXE_dual-lidar-calib");
+
+fn run(args: &[&str]) -> (bool, String, String) {
+    let out = std::process::Command::new(BIN).args(args).output().unwrap();
+    (
+        out.status.success(),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+/// simulate --bag, topics, import (windows found, and a window by time),
+/// solve: the whole way from a bag to a result on the command line.
+#[test]
+fn cli_from_a_simulated_bag_to_a_result() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path().to_str().unwrap();
+    for ext in ["mcap", "db3", "bag"] {
+        let bag = format!("{d}/drive.{ext}");
+        let (ok, _, err) = run(&[
+            "simulate",
+            "--paper",
+            "--out",
+            &format!("{d}/sim"),
+            "--bag",
+            &bag,
+        ]);
+        assert!(ok, "{err}");
+        let (ok, out, err) = run(&["topics", &bag]);
+        assert!(ok, "{err}");
+        assert!(
+            out.contains("/positioning/scan") && out.contains("/acquisition/scan"),
+            "{out}"
+        );
+        assert!(
+            out.contains(" 500 ") && out.contains(" 100 "),
+            "message counts: {out}"
+        );
+        assert!(
+            out.contains("50.00") && out.contains("10.00"),
+            "rates: {out}"
+        );
+        let imported = format!("{d}/imported_{ext}");
+        let (ok, out, err) = run(&[
+            "import",
+            &bag,
+            "--positioning-topic",
+            "/positioning/scan",
+            "--acquisition-topic",
+            "/acquisition/scan",
+            "--out",
+            &imported,
+        ]);
+        assert!(ok, "{out}\n{err}");
+        assert!(out.contains("3 capture(s) written"), "{out}");
+        let windows: Vec<String> = (1..=3).map(|k| format!("{imported}/window_{k}")).collect();
+        let mut args = vec!["solve"];
+        args.extend(windows.iter().map(String::as_str));
+        let result = format!("{d}/result_{ext}.json");
+        let rough = format!("{d}/sim/rough.json");
+        args.extend(["--rough", rough.as_str(), "--out", result.as_str()]);
+        let (ok, out, err) = run(&args);
+        assert!(ok, "{out}\n{err}");
+        let truth =
+            dual_lidar_calib::sim::read_truth(Path::new(&format!("{d}/sim/truth.json"))).unwrap();
+        let r = dual_lidar_calib::io::result_file::read_result(Path::new(&result)).unwrap();
+        for k in 0..2 {
+            assert!(
+                (r.xyz[k] - truth.xyz[k]).abs() < 0.01,
+                "{ext}: {:?} vs {:?}",
+                r.xyz,
+                truth.xyz
+            );
+        }
+    }
+    // A window by time, from the bag's start.
+    let bag = format!("{d}/drive.mcap");
+    let one = format!("{d}/one");
+    let (ok, out, err) = run(&[
+        "import",
+        &bag,
+        "--positioning-topic",
+        "/positioning/scan",
+        "--acquisition-topic",
+        "/acquisition/scan",
+        "--from",
+        "1.2",
+        "--to",
+        "2.8",
+        "--out",
+        &one,
+    ]);
+    assert!(ok, "{out}\n{err}");
+    assert!(out.contains("1.200 s .. 2.800 s"), "{out}");
+    let loaded = load_capture_dir(Path::new(&one)).unwrap();
+    assert_eq!(loaded.capture.positioning.frames.len(), 81);
+    assert_eq!(loaded.capture.acquisition.frames.len(), 16);
+}
+
+#[test]
+fn cli_errors_name_the_bag_and_the_problem() {
+    let dir = tempfile::tempdir().unwrap();
+    let missing = dir.path().join("nope.mcap");
+    let (ok, _, err) = run(&["topics", missing.to_str().unwrap()]);
+    assert!(!ok);
+    assert!(
+        err.contains("nope.mcap") && err.contains("not found"),
+        "{err}"
+    );
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    let text = dir.path().join("notes.bag");
+    std::fs::write(&text, "hello").unwrap();
+    let (ok, _, err) = run(&["topics", text.to_str().unwrap()]);
+    assert!(
+        !ok && err.contains("notes.bag") && err.contains("not a bag"),
+        "{err}"
+    );
+    let (path, _) = write_bag(dir.path(), BagKind::Sqlite);
+    let (ok, _, err) = run(&[
+        "import",
+        path.to_str().unwrap(),
+        "--positioning-topic",
+        "/scan",
+        "--acquisition-topic",
+        "/acquisition/scan",
+        "--out",
+        dir.path().join("x").to_str().unwrap(),
+    ]);
+    assert!(!ok && err.contains("no topic /scan"), "{err}");
+    assert!(!dir.path().join("x").exists(), "nothing written on error");
+}

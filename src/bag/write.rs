@@ -324,21 +324,22 @@ pub fn write_drive(
     ];
     let frame_ids = ["laser_positioning", "laser_acquisition"];
     let mut intervals = Vec::new();
-    let mut t0 = spec.start_ns as f64;
+    let mut t0 = spec.start_ns;
+    let ns = |secs: f64| (secs * 1e9).round() as u64;
     let seg = |writer: &mut ScanBagWriter,
-               t0: f64,
+               t0: u64,
                secs: f64,
                capture: &crate::scan::Capture,
                moving: bool|
      -> Result<()> {
-        let mut events: Vec<(f64, usize, usize)> = Vec::new();
+        let mut events: Vec<(u64, usize, usize)> = Vec::new();
         for (k, rate) in [spec.rate_hz.0, spec.rate_hz.1].into_iter().enumerate() {
             let n = (secs * rate).round() as usize;
             // The acquisition lidar's clock runs 3 ms after the positioning one.
-            let lag = if k == 1 { 3e6 } else { 0.0 };
-            events.extend((0..n).map(|i| (t0 + lag + i as f64 * 1e9 / rate, k, i)));
+            let lag = if k == 1 { 3_000_000 } else { 0 };
+            events.extend((0..n).map(|i| (t0 + lag + ns(i as f64 / rate), k, i)));
         }
-        events.sort_by(|a, b| a.0.total_cmp(&b.0));
+        events.sort_unstable();
         for (t, k, i) in events {
             let scan = if k == 0 {
                 &capture.positioning
@@ -355,18 +356,17 @@ pub fn write_drive(
                     *r *= stretch;
                 }
             }
-            let stamp = t as i128;
-            let msg = LaserScanMsg::from_frame(&frame, stamp, frame_ids[k]);
-            writer.write_scan(topics[k], t as u64, &msg)?;
+            let msg = LaserScanMsg::from_frame(&frame, i128::from(t), frame_ids[k]);
+            writer.write_scan(topics[k], t, &msg)?;
         }
         Ok(())
     };
     for capture in captures {
         seg(&mut writer, t0, spec.move_s, capture, true)?;
-        t0 += spec.move_s * 1e9;
+        t0 += ns(spec.move_s);
         seg(&mut writer, t0, spec.still_s, capture, false)?;
-        intervals.push((t0 as u64, (t0 + spec.still_s * 1e9) as u64));
-        t0 += spec.still_s * 1e9;
+        intervals.push((t0, t0 + ns(spec.still_s)));
+        t0 += ns(spec.still_s);
     }
     if let Some(last) = captures.last() {
         seg(&mut writer, t0, spec.move_s, last, true)?;
