@@ -6,6 +6,7 @@
 //! visitor with each message of the topics asked for, one chunk (or row) in
 //! memory at a time, so a 2 GB bag needs megabytes, not gigabytes.
 
+mod control;
 pub mod import;
 pub mod laserscan;
 pub mod mcap_bag;
@@ -13,6 +14,7 @@ pub mod open;
 pub mod ros1;
 pub mod sqlite_bag;
 pub mod still;
+mod summary;
 pub mod write;
 
 pub use laserscan::LaserScanMsg;
