@@ -1,5 +1,5 @@
 //! Import speed of ROS bags: a drive of the sample rig (50 Hz positioning,
-//! 10 Hz acquisition, stopping at 15 placements) written as a bag of at
+//! 10 Hz acquisition, stopping at 30 placements) written as a bag of at
 //! least 100 MB in each storage, then read the way `topics` and `import`
 //! read it (every LaserScan decoded; the still detector over both topics).
 //! Prints messages/s, MB/s of file read, and the process's peak resident
@@ -32,7 +32,7 @@ fn peak_rss_mb() -> f64 {
 
 fn main() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("sample_scans/paper");
-    let captures: Vec<_> = (0..15)
+    let captures: Vec<_> = (0..30)
         .map(
             |k| match load_capture_dir(&root.join(format!("placement_{}", k % 3 + 1))) {
                 Ok(l) => l.capture,
