@@ -99,8 +99,12 @@ fn a_bag_opened_by_path_gives_its_placements_and_they_solve() {
         assert!(out.join(format!("window_{k}/source.json")).is_file());
     }
     // The imported captures solve; the result is close to the sample's own.
-    // (The bag window may cover the button: the command it sends.)
-    push(&mut h, ModelCommand::SolveAll);
+    // The window stepped aside after the import: the button is reachable.
+    assert!(
+        !app(&h).panels_bag_open(),
+        "the bag window stays open over the captures"
+    );
+    click(&mut h, "Solve all (2)");
     settle(&mut h);
     let joint = app(&h)
         .state()

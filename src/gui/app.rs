@@ -121,6 +121,11 @@ impl CalibApp {
         &self.model.state
     }
 
+    /// Whether the ROS bag window is shown.
+    pub fn panels_bag_open(&self) -> bool {
+        self.panels.bag.open
+    }
+
     /// The whole state as a session.
     pub fn to_session(&self) -> crate::io::session::Session {
         self.model.to_session()

@@ -224,6 +224,7 @@ impl Model {
                     }
                 }
                 self.state.bag.imported = done;
+                self.state.bag.import_generation = Some(generation);
                 self.state
                     .info(format!("{} window(s) imported as captures", dirs.len()));
                 for dir in dirs {

@@ -61,6 +61,8 @@ pub struct BagState {
     pub error: Option<String>,
     /// What the last import did, window by window.
     pub imported: Vec<ImportedWindow>,
+    /// The job generation of the last import (the window closes once after it).
+    pub import_generation: Option<u64>,
 }
 
 impl BagState {

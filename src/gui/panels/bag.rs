@@ -30,6 +30,8 @@ pub struct BagPanel {
     pub out_dir: String,
     /// The bag the output directory was proposed for.
     out_for: Option<PathBuf>,
+    /// The import the window last closed itself after.
+    closed_after: Option<u64>,
 }
 
 /// `<bag's directory>/<bag's name>_captures`.
@@ -67,6 +69,14 @@ impl BagPanel {
     pub fn ui(&mut self, ctx: &egui::Context, cx: &ViewContext, out: &mut CommandSink) {
         let bag = &cx.state.bag;
         self.sync(bag);
+        // Once an import has written captures, step aside: they are in the
+        // captures list now, and the window would cover the Solve buttons.
+        if bag.import_generation.is_some() && bag.import_generation != self.closed_after {
+            self.closed_after = bag.import_generation;
+            if bag.imported.iter().any(|w| w.dir.is_some()) {
+                self.open = false;
+            }
+        }
         let mut open = self.open;
         egui::Window::new(BAG_WINDOW_TITLE)
             .open(&mut open)
