@@ -127,7 +127,21 @@ fn a_bag_opened_by_path_gives_its_placements_and_they_solve() {
 #[test]
 fn a_scan_can_be_cancelled_and_bad_bags_are_shown() {
     let dir = tempfile::tempdir().unwrap();
-    let bag = drive_bag(dir.path());
+    // A long drive (thousands of scans), so the read is still running when
+    // Cancel arrives, on any machine.
+    let captures: Vec<_> = (1..=3)
+        .map(|k| {
+            load_capture_dir(&sample().join(format!("placement_{k}")))
+                .unwrap()
+                .capture
+        })
+        .collect();
+    let bag = dir.path().join("long.mcap");
+    let spec = DriveSpec {
+        still_s: 40.0,
+        ..DriveSpec::default()
+    };
+    write_drive(&bag, BagKind::Mcap(McapCompression::None), &captures, &spec).unwrap();
     let mut h = harness(options(vec![]));
     settle(&mut h);
     push(&mut h, ModelCommand::Bag(BagCommand::Open(bag.clone())));

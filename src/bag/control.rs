@@ -71,7 +71,9 @@ pub(crate) fn read_with(
             }
         }
     })?;
-    if cancelled {
+    // A cancel that came while the last messages were read still counts:
+    // whoever pressed Cancel gets "cancelled", not a result.
+    if cancelled || control.cancelled() {
         return Err(Error::Cancelled);
     }
     if let Some(e) = failure {
