@@ -11,6 +11,7 @@ pub mod advise;
 pub mod assign;
 pub mod bag;
 pub mod calibrate;
+pub mod device;
 pub mod error;
 pub mod evaluate;
 pub mod export;
