@@ -1,6 +1,7 @@
 //! Applying model commands, and starting the jobs the state needs:
 //! loading, segmentation, each placement's solve (the check that tells
-//! before Solve whether the solve will accept the assignment), file writes.
+//! before Solve whether the solve will accept the assignment), file writes
+//! (the result and its exports: `export.rs`).
 
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -12,7 +13,6 @@ use crate::assign::{window_for_segment, DraftAssignment, RoleWindow};
 use crate::gui::command::{CaptureId, ModelCommand};
 use crate::gui::jobs;
 use crate::io::capture_dir::ASSIGNMENT_FILE;
-use crate::io::result_file::write_result;
 use crate::io::session::{read_session, write_session, CaptureSource};
 use crate::io::{read_rough_pose, write_assignment};
 use crate::pipeline::AssignmentSource;
@@ -432,81 +432,6 @@ impl Model {
             },
             move |error| ModelReply::AssignmentWritten {
                 id,
-                path: p.clone(),
-                result: Err(error),
-            },
-        );
-    }
-
-    /// Writes the result file of the current joint solve: exactly the file
-    /// the core's `calibrate` built (the CLI's `solve` writes the same).
-    fn export(&mut self, path: PathBuf) {
-        let s = &mut self.state;
-        let Some(joint) = s.current_joint().cloned() else {
-            let why = match s.joint.as_ref().map(|j| &j.result) {
-                _ if s.joint_job.running => {
-                    "the joint solve is still running; export when it is done".to_string()
-                }
-                Some(Err(e)) if s.joint.as_ref().is_some_and(|j| j.current) => {
-                    format!("not exported: {e}")
-                }
-                _ => "nothing to export: solve the captures first".to_string(),
-            };
-            s.error(why);
-            return;
-        };
-        let generation = s.joint_job.generation;
-        let p = path.clone();
-        self.worker.run(
-            "writing the result",
-            move |_| ModelReply::ResultWritten {
-                generation,
-                result: write_result(&path, &joint.result).map_err(|e| e.to_string()),
-                path,
-            },
-            move |error| ModelReply::ResultWritten {
-                generation,
-                path: p.clone(),
-                result: Err(error),
-            },
-        );
-    }
-
-    /// Writes the current result as `format` through the core's export (the
-    /// CLI's `export`): point clouds and the report read the captures the
-    /// result names.
-    fn export_as(&mut self, format: crate::export::ExportFormat, path: PathBuf) {
-        let s = &mut self.state;
-        let Some(joint) = s.current_joint().cloned() else {
-            s.error("nothing to export: solve the captures first");
-            return;
-        };
-        let frames = s.export_frames.clone();
-        let p = path.clone();
-        self.worker.run(
-            "exporting",
-            move |_| {
-                let result = &joint.result;
-                let placements = format
-                    .uses_captures()
-                    .then(|| crate::export::ExportPlacements::load(result, None));
-                let written = crate::export::write_export(
-                    result,
-                    format,
-                    &frames,
-                    placements.as_ref(),
-                    &path,
-                )
-                .map(|()| placements.map(|p| p.missing).unwrap_or_default())
-                .map_err(|e| e.to_string());
-                ModelReply::Exported {
-                    format,
-                    path,
-                    result: written,
-                }
-            },
-            move |error| ModelReply::Exported {
-                format,
                 path: p.clone(),
                 result: Err(error),
             },

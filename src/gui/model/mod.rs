@@ -7,6 +7,7 @@ mod apply;
 mod bag;
 mod bag_state;
 mod capture;
+mod export;
 mod joint;
 mod joint_state;
 mod replies;
