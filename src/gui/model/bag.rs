@@ -5,7 +5,10 @@
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
-use super::bag_state::{guess_topics, BagJob, BagJobKind, BagState, BagWindow};
+use super::bag_state::{
+    guess_topics, timeline_series, BagJob, BagJobKind, BagState, BagWindow, TIMELINE_CAP,
+    TIMELINE_POINTS,
+};
 use super::reply::{BagReply, ModelReply};
 use super::Model;
 use crate::gui::bag_jobs as jobs;
@@ -206,6 +209,9 @@ impl Model {
                         })
                         .collect();
                     let n = bag.windows.len();
+                    bag.series = [&timeline.positioning, &timeline.acquisition].map(|t| {
+                        timeline_series(&t.points, timeline.start_ns, TIMELINE_CAP, TIMELINE_POINTS)
+                    });
                     bag.timeline = Some(timeline);
                     self.state.info(format!("{n} still window(s) found"));
                 }

@@ -63,6 +63,44 @@ pub struct BagState {
     pub imported: Vec<ImportedWindow>,
     /// The job generation of the last import (the window closes once after it).
     pub import_generation: Option<u64>,
+    /// The timeline as the plot draws it (positioning, acquisition): seconds
+    /// from the start against the capped change ratio, at most
+    /// [`TIMELINE_POINTS`] per topic; made once when the timeline arrives,
+    /// not every frame.
+    pub series: [Vec<[f64; 2]>; 2],
+}
+
+/// The plot's ceiling of the change / noise ratio.
+pub const TIMELINE_CAP: f64 = 8.0;
+/// Most points per topic the timeline plot draws.
+pub const TIMELINE_POINTS: usize = 4000;
+
+/// A topic's timeline for the plot: at most `max` points, each the largest
+/// ratio of its run of frames (a jolt stays visible), capped at `cap`.
+pub fn timeline_series(
+    points: &[crate::bag::still::TimelinePoint],
+    start_ns: u64,
+    cap: f64,
+    max: usize,
+) -> Vec<[f64; 2]> {
+    let finite: Vec<[f64; 2]> = points
+        .iter()
+        .filter(|p| p.change_ratio.is_finite())
+        .map(|p| {
+            [
+                (p.log_time_ns as i128 - start_ns as i128) as f64 * 1e-9,
+                p.change_ratio.min(cap),
+            ]
+        })
+        .collect();
+    let per_bin = finite.len().div_ceil(max.max(1)).max(1);
+    if per_bin == 1 {
+        return finite;
+    }
+    finite
+        .chunks(per_bin)
+        .filter_map(|bin| bin.iter().copied().max_by(|a, b| a[1].total_cmp(&b[1])))
+        .collect()
 }
 
 impl BagState {
@@ -120,4 +158,35 @@ pub fn guess_topics(summary: &BagSummary) -> Option<TopicPair> {
         positioning: positioning.to_string(),
         acquisition: acquisition.to_string(),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::bag::still::TimelinePoint;
+
+    #[test]
+    fn a_long_timeline_is_thinned_but_keeps_its_jolts() {
+        let points: Vec<TimelinePoint> = (0..100_000u64)
+            .map(|k| TimelinePoint {
+                log_time_ns: 1_000 + k * 20_000_000,
+                change_m: 0.001,
+                change_ratio: if k == 54_321 { 50.0 } else { 1.0 },
+                valid: 500,
+                breaks: k == 54_321,
+            })
+            .collect();
+        let series = timeline_series(&points, 1_000, TIMELINE_CAP, TIMELINE_POINTS);
+        assert!(series.len() <= TIMELINE_POINTS, "{}", series.len());
+        assert!(series.len() > TIMELINE_POINTS / 2);
+        let top = series
+            .iter()
+            .find(|p| p[1] == TIMELINE_CAP)
+            .expect("the jolt survives");
+        assert!((top[0] - 54_321.0 * 0.02).abs() < 1e-9);
+        assert_eq!(
+            timeline_series(&points[..10], 1_000, TIMELINE_CAP, TIMELINE_POINTS).len(),
+            10
+        );
+    }
 }

@@ -19,7 +19,10 @@ use std::sync::Arc;
 
 use nalgebra::Isometry3;
 
-pub use bag_state::{guess_topics, BagJob, BagJobKind, BagState, BagWindow};
+pub use bag_state::{
+    guess_topics, timeline_series, BagJob, BagJobKind, BagState, BagWindow, TIMELINE_CAP,
+    TIMELINE_POINTS,
+};
 pub use capture::{
     Analysis, AnalysisKey, AssignmentOrigin, CaptureEntry, CaptureStatus, Job, LoadState, SolveKey,
     SolveOutcome,

@@ -11,7 +11,7 @@ use egui_plot::{Line, Plot, PlotPoints, Polygon};
 use super::context::ViewContext;
 use crate::bag::import::{Timeline, TopicPair};
 use crate::gui::command::{BagCommand, CommandSink, DialogPurpose, ModelCommand, UiCommand};
-use crate::gui::model::BagState;
+use crate::gui::model::{BagState, TIMELINE_CAP};
 use crate::gui::widgets::path_field;
 
 /// Title of the bag window.
@@ -292,14 +292,9 @@ fn combo(ui: &mut egui::Ui, label: &str, value: &mut String, names: &[String]) {
 
 /// Both topics' change against time, with the windows shaded (ticked: green).
 fn timeline_plot(ui: &mut egui::Ui, bag: &BagState, timeline: &Timeline) {
-    let cap = 8.0;
-    let line = |points: &[crate::bag::still::TimelinePoint], name: &str, color: Color32| {
-        let pts: Vec<[f64; 2]> = points
-            .iter()
-            .filter(|p| p.change_ratio.is_finite())
-            .map(|p| [secs(bag, p.log_time_ns), p.change_ratio.min(cap)])
-            .collect();
-        Line::new(name.to_string(), PlotPoints::from(pts)).color(color)
+    let cap = TIMELINE_CAP;
+    let line = |k: usize, name: String, color: Color32| {
+        Line::new(name, PlotPoints::from(bag.series[k].clone())).color(color)
     };
     Plot::new("bag_timeline")
         .height(140.0)
@@ -332,13 +327,13 @@ fn timeline_plot(ui: &mut egui::Ui, bag: &BagState, timeline: &Timeline) {
                 );
             }
             plot_ui.line(line(
-                &timeline.positioning.points,
-                &format!("positioning {}", timeline.positioning.topic),
+                0,
+                format!("positioning {}", timeline.positioning.topic),
                 POSITIONING_COLOR,
             ));
             plot_ui.line(line(
-                &timeline.acquisition.points,
-                &format!("acquisition {}", timeline.acquisition.topic),
+                1,
+                format!("acquisition {}", timeline.acquisition.topic),
                 ACQUISITION_COLOR,
             ));
         });
