@@ -41,6 +41,19 @@ pub fn ros2_schema() -> &'static str {
 }
 
 impl LaserScanMsg {
+    /// The seven `float32` fields in wire order (see [`FLOAT_NAMES`]).
+    pub fn floats(&self) -> [f32; 7] {
+        [
+            self.angle_min,
+            self.angle_max,
+            self.angle_increment,
+            self.time_increment,
+            self.scan_time,
+            self.range_min,
+            self.range_max,
+        ]
+    }
+
     /// Decodes `data` in `encoding`; the error says what is wrong (not the file).
     pub fn decode(data: &[u8], encoding: Encoding) -> Result<LaserScanMsg, String> {
         match encoding {
@@ -218,6 +231,7 @@ impl<'a> Cursor<'a> {
     }
 }
 
+/// The names of [`LaserScanMsg::floats`], in wire order.
 const FLOAT_NAMES: [&str; 7] = [
     "angle_min",
     "angle_max",
@@ -315,15 +329,7 @@ fn split_stamp(stamp_ns: i128) -> (i64, u32) {
 }
 
 fn push_floats(out: &mut Vec<u8>, m: &LaserScanMsg) {
-    for v in [
-        m.angle_min,
-        m.angle_max,
-        m.angle_increment,
-        m.time_increment,
-        m.scan_time,
-        m.range_min,
-        m.range_max,
-    ] {
+    for v in m.floats() {
         out.extend_from_slice(&v.to_le_bytes());
     }
 }
@@ -410,15 +416,7 @@ mod tests {
         out.extend_from_slice(&6u32.to_be_bytes());
         out.extend_from_slice(b"laser\0");
         out.extend_from_slice(&[0, 0]);
-        for v in [
-            m.angle_min,
-            m.angle_max,
-            m.angle_increment,
-            m.time_increment,
-            m.scan_time,
-            m.range_min,
-            m.range_max,
-        ] {
+        for v in m.floats() {
             out.extend_from_slice(&v.to_be_bytes());
         }
         for arr in [&m.ranges, &m.intensities] {

@@ -42,26 +42,30 @@ pub(super) fn identifier(name: &str) -> String {
     id
 }
 
-/// URDF: the two links and a fixed joint with the pose as its origin.
-pub fn urdf(result: &ResultFile, frames: &Frames, pose: &Pose) -> String {
+/// The two links and the fixed joint, with `xyz` / `rpy` as the origin's
+/// attribute texts (numbers in URDF, `${...}` in xacro).
+fn links_and_joint(frames: &Frames, xyz: &str, rpy: &str) -> String {
     format!(
-        r#"<?xml version="1.0"?>
-{comment}<robot name="dual_lidar_calibration">
-  <link name="{parent}"/>
+        r#"  <link name="{parent}"/>
   <link name="{child}"/>
   <joint name="{joint}" type="fixed">
     <parent link="{parent}"/>
     <child link="{child}"/>
     <origin xyz="{xyz}" rpy="{rpy}"/>
   </joint>
-</robot>
 "#,
-        comment = xml_comment(result, ExportFormat::Urdf, frames),
         parent = frames.parent,
         child = frames.child,
         joint = joint_name(frames),
-        xyz = xyz_text(pose),
-        rpy = rpy_text(pose),
+    )
+}
+
+/// URDF: the two links and a fixed joint with the pose as its origin.
+pub fn urdf(result: &ResultFile, frames: &Frames, pose: &Pose) -> String {
+    format!(
+        "<?xml version=\"1.0\"?>\n{comment}<robot name=\"dual_lidar_calibration\">\n{body}</robot>\n",
+        comment = xml_comment(result, ExportFormat::Urdf, frames),
+        body = links_and_joint(frames, &xyz_text(pose), &rpy_text(pose)),
     )
 }
 
@@ -85,19 +89,14 @@ pub fn xacro(result: &ResultFile, frames: &Frames, pose: &Pose) -> String {
         r#"<?xml version="1.0"?>
 {comment}<!-- Include it with <xacro:include filename="..."/>, or copy the properties and the joint into your robot's xacro. -->
 <robot name="dual_lidar_calibration" xmlns:xacro="http://www.ros.org/wiki/xacro">
-{properties}  <link name="{parent}"/>
-  <link name="{child}"/>
-  <joint name="{joint}" type="fixed">
-    <parent link="{parent}"/>
-    <child link="{child}"/>
-    <origin xyz="{x} {y} {z}" rpy="{roll} {pitch} {yaw}"/>
-  </joint>
-</robot>
+{properties}{body}</robot>
 "#,
         comment = xml_comment(result, ExportFormat::Xacro, frames),
-        parent = frames.parent,
-        child = frames.child,
-        joint = joint_name(frames),
+        body = links_and_joint(
+            frames,
+            &format!("{x} {y} {z}"),
+            &format!("{roll} {pitch} {yaw}")
+        ),
     )
 }
 
