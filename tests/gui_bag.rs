@@ -16,15 +16,20 @@ use dual_lidar_calib::io::load_capture_dir;
 use egui_kittest::kittest::Queryable;
 use gui_common::*;
 
-/// A drive past the sample's three placements at 10 Hz per lidar.
-fn drive_bag(dir: &Path) -> PathBuf {
-    let captures: Vec<_> = (1..=3)
+/// The sample's three placements.
+fn sample_captures() -> Vec<dual_lidar_calib::scan::Capture> {
+    (1..=3)
         .map(|k| {
             load_capture_dir(&sample().join(format!("placement_{k}")))
                 .unwrap()
                 .capture
         })
-        .collect();
+        .collect()
+}
+
+/// A drive past the sample's three placements at 10 Hz per lidar.
+fn drive_bag(dir: &Path) -> PathBuf {
+    let captures = sample_captures();
     let path = dir.join("drive.mcap");
     let spec = DriveSpec {
         rate_hz: (10.0, 10.0),
@@ -129,13 +134,7 @@ fn a_scan_can_be_cancelled_and_bad_bags_are_shown() {
     let dir = tempfile::tempdir().unwrap();
     // A long drive (thousands of scans), so the read is still running when
     // Cancel arrives, on any machine.
-    let captures: Vec<_> = (1..=3)
-        .map(|k| {
-            load_capture_dir(&sample().join(format!("placement_{k}")))
-                .unwrap()
-                .capture
-        })
-        .collect();
+    let captures = sample_captures();
     let bag = dir.path().join("long.mcap");
     let spec = DriveSpec {
         still_s: 40.0,

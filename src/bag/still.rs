@@ -80,6 +80,8 @@ pub struct StillDetector {
     /// Pair estimates from frames judged still (the σ once there are a few).
     still_noise: Vec<f64>,
     timeline: Vec<TimelinePoint>,
+    /// Reused for each frame's medians.
+    scratch: Vec<f64>,
     runs: Vec<StillRun>,
 }
 
@@ -146,13 +148,17 @@ impl StillDetector {
     /// Takes one frame: its log time and its ranges (NaN: no return).
     pub fn push(&mut self, log_time_ns: u64, ranges: &[f64]) {
         let valid = ranges.iter().filter(|r| !r.is_nan()).count() as u32;
-        let mut second: Vec<f64> = ranges
-            .windows(3)
-            .filter(|w| w.iter().all(|r| !r.is_nan()))
-            .map(|w| (w[0] - 2.0 * w[1] + w[2]).abs())
-            .collect();
-        if second.len() >= MIN_BEAMS {
-            let s = 1.4826 * median(&mut second) / 6f64.sqrt();
+        // One scratch buffer for the three medians of a frame (no allocation per frame).
+        let mut scratch = std::mem::take(&mut self.scratch);
+        scratch.clear();
+        scratch.extend(
+            ranges
+                .windows(3)
+                .filter(|w| w.iter().all(|r| !r.is_nan()))
+                .map(|w| (w[0] - 2.0 * w[1] + w[2]).abs()),
+        );
+        if scratch.len() >= MIN_BEAMS {
+            let s = 1.4826 * median(&mut scratch) / 6f64.sqrt();
             if s.is_finite() {
                 self.noise.push(s);
                 if self.noise.len() > NOISE_WINDOW {
@@ -169,33 +175,40 @@ impl StillDetector {
                 valid,
                 breaks: true,
             });
-            self.prev = ranges.to_vec();
+            self.prev.clear();
+            self.prev.extend_from_slice(ranges);
+            self.scratch = scratch;
             self.start_run(log_time_ns, ranges);
             return;
         }
-        let mut pair: Vec<f64> = ranges
-            .iter()
-            .zip(&self.prev)
-            .filter(|(a, b)| !a.is_nan() && !b.is_nan())
-            .map(|(a, b)| (a - b).abs())
-            .collect();
-        let pair_sigma = if pair.len() >= MIN_BEAMS {
-            1.4826 * median(&mut pair) / std::f64::consts::SQRT_2
+        scratch.clear();
+        scratch.extend(
+            ranges
+                .iter()
+                .zip(&self.prev)
+                .filter(|(a, b)| !a.is_nan() && !b.is_nan())
+                .map(|(a, b)| (a - b).abs()),
+        );
+        let pair_sigma = if scratch.len() >= MIN_BEAMS {
+            1.4826 * median(&mut scratch) / std::f64::consts::SQRT_2
         } else {
             f64::NAN
         };
         let n = f64::from(self.run_frames as u32);
-        let mut dev: Vec<f64> = ranges
-            .iter()
-            .enumerate()
-            .filter(|&(i, r)| !r.is_nan() && self.count[i] > 0)
-            .map(|(i, r)| (r - self.sum[i] / f64::from(self.count[i])).abs())
-            .collect();
-        let change = if dev.len() >= MIN_BEAMS {
-            median(&mut dev)
+        scratch.clear();
+        scratch.extend(
+            ranges
+                .iter()
+                .enumerate()
+                .filter(|&(i, r)| !r.is_nan() && self.count[i] > 0)
+                .map(|(i, r)| (r - self.sum[i] / f64::from(self.count[i])).abs()),
+        );
+        let change = if scratch.len() >= MIN_BEAMS {
+            median(&mut scratch)
         } else {
             f64::NAN
         };
+        self.scratch = scratch;
         let still_value = 0.674 * self.noise_m() * (1.0 + 1.0 / n).sqrt();
         let ratio = change / still_value;
         let moved =
@@ -207,7 +220,8 @@ impl StillDetector {
             valid,
             breaks: moved,
         });
-        self.prev = ranges.to_vec();
+        self.prev.clear();
+        self.prev.extend_from_slice(ranges);
         if moved {
             self.start_run(log_time_ns, ranges);
         } else {
