@@ -3,6 +3,7 @@
 //! prints; no numerics here.
 
 mod bag;
+mod device;
 mod export;
 #[cfg(feature = "gui")]
 mod gui;
@@ -34,6 +35,13 @@ pub enum Command {
     Import(bag::ImportArgs),
     /// Export a result file as URDF, xacro, static TF (ROS 2 / ROS 1), Autoware YAML, PLY/PCD or an HTML report.
     Export(export::ExportArgs),
+    /// Record both lidars live into a new capture directory
+    /// (e.g. --positioning sick://192.168.0.1 --acquisition hokuyo:///dev/ttyACM0 --frames 100 --out capture_1).
+    Record(device::RecordArgs),
+    /// Print a live device's identity and scan configuration, and one scan's summary.
+    Probe(device::ProbeArgs),
+    /// Emulate a SICK LMS111 (TCP, CoLa-A/B) and a Hokuyo URG-04LX (pseudo-terminal) replaying a capture.
+    Emulate(device::EmulateArgs),
     /// Open the desktop GUI (the default without a subcommand).
     #[cfg(feature = "gui")]
     Gui(gui::GuiArgs),
@@ -46,6 +54,9 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Some(Command::Topics(args)) => bag::run_topics(args),
         Some(Command::Import(args)) => bag::run_import(args),
         Some(Command::Export(args)) => export::run(args),
+        Some(Command::Record(args)) => device::run_record(args),
+        Some(Command::Probe(args)) => device::run_probe(args),
+        Some(Command::Emulate(args)) => device::run_emulate(args),
         #[cfg(feature = "gui")]
         Some(Command::Gui(args)) => gui::run(args),
         #[cfg(feature = "gui")]

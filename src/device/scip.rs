@@ -201,6 +201,50 @@ pub fn step_bearing_rad(step: u32, afrt: u32, ares: u32) -> f64 {
     (f64::from(step) - f64::from(afrt)) * std::f64::consts::TAU / f64::from(ares.max(1))
 }
 
+/// Cuts a byte stream into replies (each ends in an empty line), holding at
+/// most [`ReplySplitter::CAP`] bytes: a stream with no reply end in that
+/// much is garbage and is dropped (counted).
+#[derive(Debug, Default)]
+pub struct ReplySplitter {
+    buf: Vec<u8>,
+    /// Bytes dropped because no reply ended in them.
+    pub dropped_bytes: u64,
+}
+
+impl ReplySplitter {
+    pub const CAP: usize = 64 * 1024;
+
+    pub fn push(&mut self, bytes: &[u8]) {
+        self.buf.extend_from_slice(bytes);
+        if self.buf.len() > Self::CAP && find_end(&self.buf).is_none() {
+            // Keep the last byte: it may be the first LF of an end.
+            let drop = self.buf.len() - 1;
+            self.dropped_bytes += drop as u64;
+            self.buf.drain(..drop);
+        }
+    }
+
+    /// The next complete reply (with its final LF LF), or `None`.
+    pub fn next_reply(&mut self) -> Option<Vec<u8>> {
+        // Empty lines before a reply (a stray LF) are skipped.
+        let lead = self.buf.iter().take_while(|&&b| b == b'\n').count();
+        if lead > 0 {
+            self.buf.drain(..lead);
+        }
+        let end = find_end(&self.buf)?;
+        Some(self.buf.drain(..end + 2).collect())
+    }
+
+    /// Forgets everything buffered (after a reconnect).
+    pub fn clear(&mut self) {
+        self.buf.clear();
+    }
+}
+
+fn find_end(buf: &[u8]) -> Option<usize> {
+    buf.windows(2).position(|w| w == b"\n\n")
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -222,6 +222,11 @@ impl CalibApp {
             // What the commands and replies changed is drawn in the next frame.
             ui.ctx().request_repaint();
         }
+        if self.model.state.live.is_connected() {
+            // Live scans: about 20 frames a second, whatever the devices' rates.
+            ui.ctx()
+                .request_repaint_after(std::time::Duration::from_millis(50));
+        }
         let ms = start.elapsed().as_secs_f32() * 1e3;
         self.frame_ms = if self.frame_ms == 0.0 {
             ms
@@ -289,6 +294,7 @@ impl CalibApp {
             }
             UiCommand::CancelQuit => self.panels.quit.open = false,
             UiCommand::ShowBagWindow => self.panels.bag.open = true,
+            UiCommand::ShowLiveWindow => self.panels.live.open = true,
         }
     }
 

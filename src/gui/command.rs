@@ -34,6 +34,8 @@ pub enum DialogPurpose {
     BagOutDir,
     /// Where a robot-stack export goes.
     ExportAs,
+    /// The parent of new live capture directories.
+    LiveOutDir,
 }
 
 /// A change to the open ROS bag.
@@ -67,6 +69,25 @@ pub enum BagCommand {
     Cancel,
     /// Close the bag.
     Close,
+}
+
+/// A change to the live lidars.
+#[derive(Debug, Clone, PartialEq)]
+pub enum LiveCommand {
+    /// Connect to these device URLs (either may be left out); replaces a running connection.
+    Connect {
+        positioning: Option<String>,
+        acquisition: Option<String>,
+    },
+    Disconnect,
+    /// Record `frames` frames of each lidar into the new directory `dir`, then load it.
+    Capture {
+        frames: usize,
+        dir: PathBuf,
+    },
+    CancelCapture,
+    /// Look for serial ports again.
+    ListSerialPorts,
 }
 
 /// A change to the model.
@@ -121,6 +142,8 @@ pub enum ModelCommand {
     LoadSession(PathBuf),
     /// Something about the open ROS bag.
     Bag(BagCommand),
+    /// Something about the live lidars.
+    Live(LiveCommand),
 }
 
 /// A change to what the window shows.
@@ -136,6 +159,8 @@ pub enum UiCommand {
     SetDark(bool),
     /// Show the ROS bag window.
     ShowBagWindow,
+    /// Show the live lidars window.
+    ShowLiveWindow,
     /// The operator confirmed quitting with an unexported result.
     QuitAnyway,
     CancelQuit,

@@ -39,5 +39,6 @@ pub fn pick(purpose: DialogPurpose) -> Option<PathBuf> {
             .set_title("Open a rosbag2 directory (with metadata.yaml)")
             .pick_folder(),
         DialogPurpose::BagOutDir => d.set_title("Where the imported captures go").pick_folder(),
+        DialogPurpose::LiveOutDir => d.set_title("Where new live captures go").pick_folder(),
     }
 }

@@ -24,6 +24,9 @@ pub use panels::{
     ESTIMATE_OFFSETS_LABEL, EXPORT_AS_LABEL, EXPORT_LABEL, H0_LABEL, IMPORT_LABEL, LEVEL_LABEL,
     PLAUSIBLE_TEXT, REPORT_LABEL, RESULT_HEADING, SIXDOF_LABEL,
 };
+pub use panels::{
+    next_capture_dir, CAPTURE_LABEL, CONNECT_LABEL, DISCONNECT_LABEL, LIVE_WINDOW_TITLE,
+};
 pub use widgets::TOTAL_SIGMA_LABEL;
 
 /// Opens the GUI window and runs until it is closed.

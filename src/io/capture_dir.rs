@@ -2,8 +2,8 @@
 //!
 //! ```text
 //! placement_1/
-//!   positioning.json   (or positioning.csv)
-//!   acquisition.json   (or acquisition.csv)
+//!   positioning.json   (or positioning.csv, or positioning.jsonl as recorded live)
+//!   acquisition.json   (or acquisition.csv, or acquisition.jsonl)
 //!   assignment.json    (optional: the five face windows)
 //! ```
 //!
@@ -74,22 +74,34 @@ pub fn load_capture_dir_reporting(
 
 /// Finds `<role>.json` or `<role>.csv` in `dir` and reads it.
 fn load_role(dir: &Path, role: SensorRole, reading: &mut dyn FnMut(&Path)) -> Result<Scan> {
-    let json_path = dir.join(format!("{role}.json"));
-    let csv_path = dir.join(format!("{role}.csv"));
-    let path = match (json_path.exists(), csv_path.exists()) {
-        (true, false) => json_path,
-        (false, true) => csv_path,
-        (true, true) => {
+    let candidates: Vec<PathBuf> = ["json", "csv", "jsonl"]
+        .iter()
+        .map(|ext| dir.join(format!("{role}.{ext}")))
+        .filter(|p| p.exists())
+        .collect();
+    let path = match candidates.as_slice() {
+        [one] => one.clone(),
+        [] => {
             return Err(Error::format(
-                &json_path,
-                format!("{role}.json and {role}.csv both exist; keep one of them"),
+                dir.join(format!("{role}.json")),
+                format!(
+                    "file not found (a capture directory needs {role}.json, {role}.csv or a recorded {role}.jsonl)"
+                ),
             ))
         }
-        (false, false) => {
+        [first, ..] => {
+            let names: Vec<String> = candidates
+                .iter()
+                .filter_map(|p| p.file_name().map(|n| n.to_string_lossy().into_owned()))
+                .collect();
             return Err(Error::format(
-                &json_path,
-                format!("file not found (a capture directory needs {role}.json or {role}.csv)"),
-            ))
+                first,
+                format!(
+                    "{} {} exist; keep one of them",
+                    names.join(" and "),
+                    if names.len() == 2 { "both" } else { "all" }
+                ),
+            ));
         }
     };
     reading(&path);
@@ -125,9 +137,10 @@ pub fn read_scan_file(path: &Path) -> Result<Scan> {
                 .map_err(|message| Error::format(path, with_json_hint(text, message)))
         }
         Some("csv") => crate::scan::csv::read_scan_csv(path).map(Scan::normalised),
+        Some("jsonl") => crate::scan::jsonl::read_scan_jsonl(path),
         _ => Err(Error::format(
             path,
-            "unknown scan file type (expected a .json or .csv file)",
+            "unknown scan file type (expected a .json, .jsonl or .csv file)",
         )),
     }
 }

@@ -22,8 +22,9 @@ struct ScanFile {
     frames: Vec<FrameFile>,
 }
 
+/// One frame as the file has it (also one line of a `.jsonl` scan file).
 #[derive(Serialize, Deserialize)]
-struct FrameFile {
+pub(crate) struct FrameFile {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     stamp: Option<f64>,
     angle_min: f64,
@@ -37,12 +38,10 @@ struct FrameFile {
     intensities: Option<Vec<Option<f64>>>,
 }
 
-/// Parses a scan file's text; the error names what is wrong (not the file).
-pub fn parse_scan_json(text: &str) -> std::result::Result<Scan, String> {
-    let file: ScanFile =
-        serde_json::from_str(text).map_err(|e| format!("invalid scan JSON: {e}"))?;
-    let mut frames = Vec::with_capacity(file.frames.len());
-    for (k, f) in file.frames.into_iter().enumerate() {
+impl FrameFile {
+    /// The frame, checked; `k` names it in the error.
+    pub(crate) fn into_frame(self, k: usize) -> std::result::Result<ScanFrame, String> {
+        let f = self;
         if !f.angle_min.is_finite() || !f.angle_increment.is_finite() {
             return Err(format!(
                 "frame {k}: angle_min and angle_increment must be finite"
@@ -55,7 +54,7 @@ pub fn parse_scan_json(text: &str) -> std::result::Result<Scan, String> {
                 "frame {k}: range_min {range_min_m} and range_max {range_max_m} do not form a range"
             ));
         }
-        frames.push(ScanFrame {
+        Ok(ScanFrame {
             stamp_s: f.stamp,
             angle_min_rad: f.angle_min,
             angle_increment_rad: f.angle_increment,
@@ -69,8 +68,37 @@ pub fn parse_scan_json(text: &str) -> std::result::Result<Scan, String> {
             intensities: f
                 .intensities
                 .map(|v| v.into_iter().map(|i| i.unwrap_or(f64::NAN)).collect()),
-        });
+        })
     }
+
+    /// The file form of `f` (no returns as `null`).
+    pub(crate) fn from_frame(f: &ScanFrame) -> FrameFile {
+        let finite = |v: f64| v.is_finite().then_some(v);
+        FrameFile {
+            stamp: f.stamp_s,
+            angle_min: f.angle_min_rad,
+            angle_increment: f.angle_increment_rad,
+            range_min: finite(f.range_min_m),
+            range_max: finite(f.range_max_m),
+            ranges: f.ranges_m.iter().map(|&r| finite(r)).collect(),
+            intensities: f
+                .intensities
+                .as_ref()
+                .map(|v| v.iter().map(|&i| finite(i)).collect()),
+        }
+    }
+}
+
+/// Parses a scan file's text; the error names what is wrong (not the file).
+pub fn parse_scan_json(text: &str) -> std::result::Result<Scan, String> {
+    let file: ScanFile =
+        serde_json::from_str(text).map_err(|e| format!("invalid scan JSON: {e}"))?;
+    let frames = file
+        .frames
+        .into_iter()
+        .enumerate()
+        .map(|(k, f)| f.into_frame(k))
+        .collect::<std::result::Result<Vec<_>, _>>()?;
     let scan = Scan {
         sensor: file.sensor,
         model: file.model,
@@ -89,26 +117,10 @@ pub fn read_scan_json(path: &Path) -> Result<Scan> {
 
 /// The scan as JSON text (no returns written as `null`).
 pub fn to_json_string(scan: &Scan) -> String {
-    let finite = |v: f64| v.is_finite().then_some(v);
     let file = ScanFile {
         sensor: scan.sensor,
         model: scan.model.clone(),
-        frames: scan
-            .frames
-            .iter()
-            .map(|f| FrameFile {
-                stamp: f.stamp_s,
-                angle_min: f.angle_min_rad,
-                angle_increment: f.angle_increment_rad,
-                range_min: finite(f.range_min_m),
-                range_max: finite(f.range_max_m),
-                ranges: f.ranges_m.iter().map(|&r| finite(r)).collect(),
-                intensities: f
-                    .intensities
-                    .as_ref()
-                    .map(|v| v.iter().map(|&i| finite(i)).collect()),
-            })
-            .collect(),
+        frames: scan.frames.iter().map(FrameFile::from_frame).collect(),
     };
     // Serialising plain numbers and strings cannot fail.
     serde_json::to_string(&file).unwrap_or_default()

@@ -5,6 +5,7 @@ mod average;
 pub mod csv;
 mod edges;
 pub mod json;
+pub mod jsonl;
 mod modes;
 pub mod noise;
 pub mod static_check;

@@ -25,6 +25,7 @@ impl Model {
                 self.load_capture(source, None, None);
             }
             ModelCommand::Bag(command) => self.apply_bag(command),
+            ModelCommand::Live(command) => self.apply_live(command),
             ModelCommand::RemoveCapture(id) => {
                 s.captures.retain(|c| c.id != id);
                 if s.selected == Some(id) {

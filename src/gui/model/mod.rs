@@ -10,6 +10,7 @@ mod capture;
 mod export;
 mod joint;
 mod joint_state;
+mod live;
 mod replies;
 mod reply;
 mod session;
@@ -28,6 +29,7 @@ pub use capture::{
     SolveOutcome,
 };
 pub use joint_state::{Joint, JointKey, LeftOut};
+pub use live::LiveState;
 pub use reply::{BagReply, ModelReply};
 
 use super::command::{CaptureId, ModelCommand};
@@ -90,6 +92,8 @@ pub struct AppState {
     pub last_exports: Vec<(crate::export::ExportFormat, PathBuf)>,
     /// TF frame names of the ROS exports (kept in the session).
     pub export_frames: crate::export::Frames,
+    /// The live lidars (connection, newest frames, capture progress).
+    pub live: LiveState,
 }
 
 impl Default for AppState {
@@ -114,6 +118,7 @@ impl Default for AppState {
             bag: BagState::default(),
             export_frames: crate::export::Frames::default(),
             last_exports: Vec::new(),
+            live: LiveState::default(),
         }
     }
 }
@@ -314,6 +319,7 @@ impl AppState {
 pub struct Model {
     pub state: AppState,
     worker: Worker<ModelReply>,
+    live: live::LiveHandle,
 }
 
 impl Model {
@@ -321,6 +327,7 @@ impl Model {
         Model {
             state: AppState::default(),
             worker: Worker::new(waker),
+            live: live::LiveHandle::default(),
         }
     }
 
@@ -333,7 +340,7 @@ impl Model {
     /// needs; whether anything changed.
     pub fn poll(&mut self) -> bool {
         let replies = self.worker.poll();
-        let any = !replies.is_empty();
+        let any = !replies.is_empty() | self.poll_live();
         for reply in replies {
             self.handle(reply);
         }

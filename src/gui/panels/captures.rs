@@ -64,6 +64,13 @@ impl CapturesPanel {
         {
             out.push(UiCommand::ShowBagWindow);
         }
+        if ui
+            .button("From live lidars…")
+            .on_hover_text("SICK LMS1xx/TiM over Ethernet, Hokuyo URG over USB serial: see both scans live, capture N frames")
+            .clicked()
+        {
+            out.push(UiCommand::ShowLiveWindow);
+        }
         self.pair_ui(ui, out);
         if !cx.recent.is_empty() {
             egui::CollapsingHeader::new("Recent captures")

@@ -12,6 +12,7 @@ mod context;
 mod export;
 mod joint;
 mod judge;
+mod live;
 mod menu;
 mod placement;
 mod result;
@@ -28,6 +29,9 @@ pub use bag::{default_out_dir, BAG_WINDOW_TITLE, IMPORT_LABEL};
 pub use context::ViewContext;
 pub use export::{EXPORT_AS_LABEL, REPORT_LABEL};
 pub use judge::JudgeMode;
+pub use live::{
+    next_capture_dir, CAPTURE_LABEL, CONNECT_LABEL, DISCONNECT_LABEL, LIVE_WINDOW_TITLE,
+};
 pub use result::{
     clipboard_matrix, clipboard_pose, ESTIMATE_OFFSETS_LABEL, EXPORT_LABEL, LEVEL_LABEL,
     RESULT_HEADING, SIXDOF_LABEL,
@@ -60,6 +64,7 @@ pub struct Panels {
     pub result: result::ResultPanel,
     pub judge: judge::JudgePanel,
     pub bag: bag::BagPanel,
+    pub live: live::LivePanel,
     pub export: export::ExportPanel,
 }
 
@@ -80,6 +85,7 @@ impl Default for Panels {
             result: result::ResultPanel::default(),
             judge: judge::JudgePanel::default(),
             bag: bag::BagPanel::default(),
+            live: live::LivePanel::default(),
             export: export::ExportPanel::default(),
         }
     }
@@ -140,6 +146,7 @@ impl Panels {
             }
         });
         self.bag.ui(ui.ctx(), cx, out);
+        self.live.ui(ui.ctx(), cx, out);
         self.quit.ui(ui.ctx(), cx, &self.result.export_path, out);
     }
 
@@ -191,6 +198,10 @@ impl Panels {
                     format: self.export.format,
                     path,
                 })
+            }
+            DialogPurpose::LiveOutDir => {
+                self.live.out_parent = text;
+                None
             }
             DialogPurpose::BagOutDir => {
                 self.bag.out_dir = text;

@@ -1,0 +1,416 @@
+//! Both lidars live: a `lidar-rig` thread drains each device's queue,
+//! keeps its newest frame with the live segmentation (the core's
+//! `SensorView`, as for any capture) and, on request, records N frames of
+//! both into a capture directory. The CLI's `record` and the GUI's
+//! connection panel both drive this one type; front ends only read
+//! snapshots and send commands, so none of them ever waits on a device.
+
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc::{channel, Receiver, Sender};
+use std::sync::{Arc, Mutex};
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
+
+use super::live::{LiveDevice, LiveOptions, LiveStatus};
+use super::record::{CaptureRecorder, RecordedCapture, RecordedLidar};
+use super::url::DeviceUrl;
+use super::LiveFrame;
+use crate::pipeline::SensorView;
+use crate::scan::{Scan, SensorRole};
+use crate::segment::SegmentParams;
+
+/// What to run.
+#[derive(Debug, Clone)]
+pub struct RigConfig {
+    pub positioning: Option<DeviceUrl>,
+    pub acquisition: Option<DeviceUrl>,
+    pub options: LiveOptions,
+    pub segment: SegmentParams,
+    /// How often each lidar's newest frame is segmented for display (0: never).
+    pub view_hz: f64,
+    /// A capture with no new frame from a lidar for this long is abandoned.
+    pub capture_stall: Duration,
+}
+
+impl RigConfig {
+    pub fn new(positioning: Option<DeviceUrl>, acquisition: Option<DeviceUrl>) -> Self {
+        RigConfig {
+            positioning,
+            acquisition,
+            options: LiveOptions::default(),
+            segment: SegmentParams::default(),
+            view_hz: 10.0,
+            capture_stall: Duration::from_secs(10),
+        }
+    }
+}
+
+/// A lidar's newest frame and its segmentation.
+#[derive(Debug, Clone)]
+pub struct LiveView {
+    pub frame: LiveFrame,
+    pub view: SensorView,
+}
+
+/// A capture under way.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CaptureProgress {
+    pub dir: PathBuf,
+    pub frames_wanted: usize,
+    /// Frames written: (positioning, acquisition).
+    pub counts: (usize, usize),
+}
+
+impl CaptureProgress {
+    pub fn fraction(&self) -> f64 {
+        self.counts.0.min(self.counts.1) as f64 / self.frames_wanted.max(1) as f64
+    }
+}
+
+/// What a front end reads: cheap to clone (views are shared).
+#[derive(Debug, Clone, Default)]
+pub struct RigSnapshot {
+    pub status: [Option<LiveStatus>; 2],
+    pub views: [Option<Arc<LiveView>>; 2],
+    pub capture: Option<CaptureProgress>,
+}
+
+impl RigSnapshot {
+    pub fn status(&self, role: SensorRole) -> Option<&LiveStatus> {
+        self.status[slot(role)].as_ref()
+    }
+    pub fn view(&self, role: SensorRole) -> Option<&Arc<LiveView>> {
+        self.views[slot(role)].as_ref()
+    }
+}
+
+fn slot(role: SensorRole) -> usize {
+    match role {
+        SensorRole::Positioning => 0,
+        SensorRole::Acquisition => 1,
+    }
+}
+
+const ROLES: [SensorRole; 2] = [SensorRole::Positioning, SensorRole::Acquisition];
+
+enum RigCommand {
+    Capture { dir: PathBuf, frames: usize },
+    CancelCapture,
+}
+
+#[derive(Default)]
+struct Shared {
+    snapshot: RigSnapshot,
+    finished: Vec<Result<RecordedCapture, String>>,
+}
+
+/// The running rig.
+pub struct LiveRig {
+    configured: usize,
+    shared: Arc<Mutex<Shared>>,
+    commands: Sender<RigCommand>,
+    stop: Arc<AtomicBool>,
+    thread: Option<JoinHandle<()>>,
+}
+
+impl LiveRig {
+    /// Starts a thread per configured lidar and the rig's own thread.
+    pub fn start(config: RigConfig) -> std::io::Result<LiveRig> {
+        let mut devices: [Option<LiveDevice>; 2] = [None, None];
+        for (role, url) in [
+            (SensorRole::Positioning, &config.positioning),
+            (SensorRole::Acquisition, &config.acquisition),
+        ] {
+            if let Some(url) = url {
+                devices[slot(role)] = Some(LiveDevice::start(url.clone(), role, config.options)?);
+            }
+        }
+        let devices_configured = devices.iter().flatten().count();
+        let shared = Arc::new(Mutex::new(Shared::default()));
+        let stop = Arc::new(AtomicBool::new(false));
+        let (tx, rx) = channel();
+        let thread = {
+            let shared = Arc::clone(&shared);
+            let stop = Arc::clone(&stop);
+            std::thread::Builder::new()
+                .name("lidar-rig".into())
+                .spawn(move || run(devices, &config, &shared, &stop, &rx))?
+        };
+        Ok(LiveRig {
+            configured: devices_configured,
+            shared,
+            commands: tx,
+            stop,
+            thread: Some(thread),
+        })
+    }
+
+    pub fn snapshot(&self) -> RigSnapshot {
+        self.shared
+            .lock()
+            .map(|s| s.snapshot.clone())
+            .unwrap_or_default()
+    }
+
+    /// Waits until every configured lidar streams; the error names the one
+    /// that does not, with its state and last error.
+    pub fn wait_streaming(&self, timeout: Duration) -> Result<(), String> {
+        let deadline = Instant::now() + timeout;
+        loop {
+            let snapshot = self.snapshot();
+            let waiting: Vec<&LiveStatus> = snapshot
+                .status
+                .iter()
+                .flatten()
+                .filter(|s| s.state != super::live::LinkState::Streaming)
+                .collect();
+            let configured = self.configured;
+            let seen = snapshot.status.iter().flatten().count();
+            if waiting.is_empty() && seen == configured {
+                return Ok(());
+            }
+            if Instant::now() >= deadline {
+                let words: Vec<String> = waiting
+                    .iter()
+                    .map(|s| {
+                        format!(
+                            "{} lidar {}: {}{}",
+                            s.role.map(|r| r.name()).unwrap_or("a"),
+                            s.url,
+                            s.state.words(),
+                            s.last_error
+                                .as_ref()
+                                .map(|e| format!(" (last error: {e})"))
+                                .unwrap_or_default()
+                        )
+                    })
+                    .collect();
+                return Err(format!(
+                    "not streaming after {:.0} s: {}",
+                    timeout.as_secs_f64(),
+                    if words.is_empty() {
+                        "starting".into()
+                    } else {
+                        words.join("; ")
+                    }
+                ));
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        }
+    }
+
+    /// Starts recording `frames` frames of each lidar into `dir`.
+    pub fn capture(&self, dir: PathBuf, frames: usize) {
+        let _ = self.commands.send(RigCommand::Capture { dir, frames });
+    }
+
+    pub fn cancel_capture(&self) {
+        let _ = self.commands.send(RigCommand::CancelCapture);
+    }
+
+    /// The outcome of a finished (or failed) capture, once.
+    pub fn take_finished(&self) -> Option<Result<RecordedCapture, String>> {
+        self.shared.lock().ok().and_then(|mut s| {
+            if s.finished.is_empty() {
+                None
+            } else {
+                Some(s.finished.remove(0))
+            }
+        })
+    }
+
+    /// Stops every thread and waits for the rig's (device threads end within their timeouts).
+    pub fn stop(mut self) {
+        self.stop.store(true, Ordering::Relaxed);
+        if let Some(t) = self.thread.take() {
+            let _ = t.join();
+        }
+    }
+}
+
+impl Drop for LiveRig {
+    fn drop(&mut self) {
+        self.stop.store(true, Ordering::Relaxed);
+    }
+}
+
+struct Capturing {
+    recorder: CaptureRecorder,
+    last_progress: Instant,
+    counts: (usize, usize),
+}
+
+fn run(
+    devices: [Option<LiveDevice>; 2],
+    config: &RigConfig,
+    shared: &Mutex<Shared>,
+    stop: &AtomicBool,
+    commands: &Receiver<RigCommand>,
+) {
+    let mut capturing: Option<Capturing> = None;
+    let mut newest: [Option<LiveFrame>; 2] = [None, None];
+    let mut last_view = [Instant::now() - Duration::from_secs(3600); 2];
+    let view_period = (config.view_hz > 0.0).then(|| Duration::from_secs_f64(1.0 / config.view_hz));
+    let finish = |result: Result<RecordedCapture, String>| {
+        if let Ok(mut s) = shared.lock() {
+            s.snapshot.capture = None;
+            s.finished.push(result);
+        }
+    };
+    while !stop.load(Ordering::Relaxed) {
+        while let Ok(command) = commands.try_recv() {
+            match command {
+                RigCommand::Capture { dir, frames } => {
+                    if capturing.is_some() {
+                        finish(Err("a capture is already running".into()));
+                        continue;
+                    }
+                    match start_capture(&devices, dir, frames) {
+                        Ok(recorder) => {
+                            capturing = Some(Capturing {
+                                recorder,
+                                last_progress: Instant::now(),
+                                counts: (0, 0),
+                            })
+                        }
+                        Err(e) => finish(Err(e)),
+                    }
+                }
+                RigCommand::CancelCapture => {
+                    if let Some(c) = capturing.take() {
+                        finish(Err(format!(
+                            "capture cancelled; {} holds the {} + {} frames recorded",
+                            c.recorder.dir().display(),
+                            c.counts.0,
+                            c.counts.1
+                        )));
+                    }
+                }
+            }
+        }
+        let mut any = false;
+        let mut failed: Option<String> = None;
+        for role in ROLES {
+            let Some(device) = &devices[slot(role)] else {
+                continue;
+            };
+            while let Some(frame) = device.try_recv() {
+                any = true;
+                if let Some(c) = &mut capturing {
+                    match c.recorder.append(role, &frame) {
+                        Ok(_) => {
+                            c.counts = c.recorder.counts();
+                            c.last_progress = Instant::now();
+                        }
+                        Err(e) => failed = Some(e.to_string()),
+                    }
+                }
+                newest[slot(role)] = Some(frame);
+            }
+        }
+        if let Some(c) = &capturing {
+            if c.last_progress.elapsed() > config.capture_stall {
+                failed = Some(format!(
+                    "capture stalled: no frame for {:.0} s; {} holds the {} + {} frames recorded",
+                    config.capture_stall.as_secs_f64(),
+                    c.recorder.dir().display(),
+                    c.counts.0,
+                    c.counts.1
+                ));
+            }
+        }
+        if let Some(message) = failed {
+            capturing = None;
+            finish(Err(message));
+        }
+        if capturing.as_ref().is_some_and(|c| c.recorder.is_done()) {
+            if let Some(c) = capturing.take() {
+                finish(c.recorder.finish().map_err(|e| e.to_string()));
+            }
+        }
+        let mut views: [Option<Arc<LiveView>>; 2] = [None, None];
+        if let Some(period) = view_period {
+            for role in ROLES {
+                let k = slot(role);
+                if last_view[k].elapsed() < period {
+                    continue;
+                }
+                if let Some(frame) = newest[k].take() {
+                    last_view[k] = Instant::now();
+                    let scan = Scan {
+                        sensor: Some(role),
+                        model: None,
+                        frames: vec![frame.frame.clone()],
+                    };
+                    views[k] = Some(Arc::new(LiveView {
+                        view: SensorView::new(&scan, &config.segment),
+                        frame,
+                    }));
+                }
+            }
+        }
+        if let Ok(mut s) = shared.lock() {
+            for role in ROLES {
+                let k = slot(role);
+                s.snapshot.status[k] = devices[k].as_ref().map(LiveDevice::status);
+                if let Some(v) = views[k].take() {
+                    s.snapshot.views[k] = Some(v);
+                }
+            }
+            if let Some(c) = &capturing {
+                s.snapshot.capture = Some(CaptureProgress {
+                    dir: c.recorder.dir().to_path_buf(),
+                    frames_wanted: c.recorder.frames_wanted(),
+                    counts: c.counts,
+                });
+            }
+        }
+        if !any {
+            std::thread::sleep(Duration::from_millis(5));
+        }
+    }
+    for device in devices.into_iter().flatten() {
+        device.request_stop();
+    }
+}
+
+fn start_capture(
+    devices: &[Option<LiveDevice>; 2],
+    dir: PathBuf,
+    frames: usize,
+) -> Result<CaptureRecorder, String> {
+    if frames == 0 {
+        return Err("a capture needs at least 1 frame".into());
+    }
+    let mut lidars = Vec::with_capacity(2);
+    for role in ROLES {
+        let device = devices[slot(role)]
+            .as_ref()
+            .ok_or_else(|| format!("no {role} lidar is connected"))?;
+        let status = device.status();
+        match (status.info, status.settings) {
+            (Some(info), Some(settings)) if status.state == super::live::LinkState::Streaming => {
+                lidars.push(RecordedLidar {
+                    url: status.url,
+                    info,
+                    settings,
+                })
+            }
+            _ => {
+                return Err(format!(
+                    "the {role} lidar ({}) is not streaming yet: {}{}",
+                    status.url,
+                    status.state.words(),
+                    status
+                        .last_error
+                        .map(|e| format!(" (last error: {e})"))
+                        .unwrap_or_default()
+                ))
+            }
+        }
+    }
+    let acquisition = lidars.pop().ok_or("no acquisition lidar")?;
+    let positioning = lidars.pop().ok_or("no positioning lidar")?;
+    CaptureRecorder::create(&dir, positioning, acquisition, frames).map_err(|e| e.to_string())
+}

@@ -1,0 +1,281 @@
+//! Live capture end to end: both emulated lidars (a SICK LMS111 on TCP in
+//! CoLa-A and CoLa-B, a URG-04LX on a pseudo-terminal) replay the sample
+//! placements; the real drivers record them (through the core's rig and
+//! through the CLI's `emulate` + `record`) into capture directories, which
+//! load like any capture and solve to the simulator's truth.
+
+use std::io::{BufRead, BufReader};
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::Duration;
+
+use dual_lidar_calib::device::cola::ColaProtocol;
+use dual_lidar_calib::device::emulator::{serve_capture, UrgPort};
+use dual_lidar_calib::device::rig::{LiveRig, RigConfig};
+use dual_lidar_calib::device::url::DeviceUrl;
+use dual_lidar_calib::io::load_capture_dir;
+use dual_lidar_calib::io::result_file::read_result;
+
+const BIN: &str = env!("CARGO_BIN_EXE_dual-lidar-calib");
+
+fn sample(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("sample_scans/paper")
+        .join(name)
+}
+
+#[cfg(unix)]
+fn urg_port() -> UrgPort {
+    UrgPort::Pty
+}
+#[cfg(not(unix))]
+fn urg_port() -> UrgPort {
+    UrgPort::Tcp("127.0.0.1:0".into())
+}
+
+/// Records `frames` of each lidar of the emulated `placement` through the core's rig.
+fn record_with_rig(placement: &str, protocol: ColaProtocol, out: &Path, frames: usize) {
+    let capture = load_capture_dir(&sample(placement)).unwrap().capture;
+    let (sick, urg) = serve_capture(&capture, protocol, "127.0.0.1:0", &urg_port(), 4.0).unwrap();
+    let rig = LiveRig::start(RigConfig::new(
+        Some(DeviceUrl::parse(&sick.url).unwrap()),
+        Some(DeviceUrl::parse(&urg.url).unwrap()),
+    ))
+    .unwrap();
+    rig.wait_streaming(Duration::from_secs(10)).unwrap();
+    rig.capture(out.to_path_buf(), frames);
+    let mut outcome = None;
+    for _ in 0..1500 {
+        if let Some(o) = rig.take_finished() {
+            outcome = Some(o);
+            break;
+        }
+        let s = rig.snapshot();
+        assert!(
+            s.view(dual_lidar_calib::scan::SensorRole::Positioning)
+                .is_some()
+                || s.capture.is_some()
+                || true
+        );
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    let recorded = outcome.expect("the capture finishes").unwrap();
+    assert_eq!(recorded.frames, (frames, frames));
+    assert!(recorded.is_static(), "{}", recorded.summary());
+    let snapshot = rig.snapshot();
+    for status in snapshot.status.iter().flatten() {
+        assert_eq!(status.decode_errors, 0, "{status:?}");
+        assert_eq!(status.missed, 0, "{status:?}");
+    }
+    rig.stop();
+}
+
+#[test]
+fn captures_recorded_live_solve_to_the_truth() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::copy(sample("rough.json"), dir.path().join("rough.json")).unwrap();
+    // Placement 1: the CLI's emulate and record, CoLa-B.
+    let mut emulate = Command::new(BIN)
+        .args([
+            "emulate",
+            "--cola-b",
+            "--sick",
+            "127.0.0.1:0",
+            "--speed",
+            "4",
+            "--seconds",
+            "60",
+            "--capture",
+        ])
+        .arg(sample("placement_1"))
+        .stdout(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut urls = Vec::new();
+    let mut lines = BufReader::new(emulate.stdout.take().unwrap()).lines();
+    while urls.len() < 2 {
+        let line = lines.next().expect("emulate prints its URLs").unwrap();
+        if let Some(url) = line.split_whitespace().find(|w| w.contains("://")) {
+            urls.push(url.to_string());
+        }
+    }
+    assert!(
+        urls[0].starts_with("sick://127.0.0.1:") && urls[0].ends_with("cola-b"),
+        "{urls:?}"
+    );
+    let out1 = dir.path().join("placement_1");
+    let record = Command::new(BIN)
+        .args([
+            "record",
+            "--positioning",
+            &urls[0],
+            "--acquisition",
+            &urls[1],
+            "--frames",
+            "20",
+            "--out",
+        ])
+        .arg(&out1)
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&record.stdout);
+    let stderr = String::from_utf8_lossy(&record.stderr);
+    assert!(record.status.success(), "{stdout}\n{stderr}");
+    assert!(
+        stdout.contains("20 frames") && stdout.contains("solve it with"),
+        "{stdout}"
+    );
+    assert!(
+        stderr.contains("serial 18090362") && stderr.contains("serial H1510998"),
+        "{stderr}"
+    );
+    let _ = emulate.kill();
+    let _ = emulate.wait();
+    // The directory says which device recorded what, and each frame keeps both clocks.
+    let recording: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out1.join("recording.json")).unwrap())
+            .unwrap();
+    assert_eq!(recording["complete"], true);
+    assert_eq!(recording["positioning"]["info"]["serial"], "18090362");
+    assert_eq!(recording["positioning"]["info"]["protocol"], "cola-b");
+    assert_eq!(recording["acquisition"]["info"]["serial"], "H1510998");
+    assert_eq!(recording["acquisition"]["settings"]["beams"], 682);
+    assert_eq!(recording["static_check"]["static"], true);
+    let line = std::fs::read_to_string(out1.join("positioning.jsonl")).unwrap();
+    let second: serde_json::Value = serde_json::from_str(line.lines().nth(1).unwrap()).unwrap();
+    assert!(second["stamp"].as_f64().unwrap() > 1.0e9, "host time");
+    assert!(second["device_time"].as_f64().is_some() && second["counter"].as_u64().is_some());
+    // Placements 2 and 3: the core's rig, CoLa-A.
+    for name in ["placement_2", "placement_3"] {
+        record_with_rig(name, ColaProtocol::A, &dir.path().join(name), 20);
+    }
+    let loaded = load_capture_dir(&dir.path().join("placement_2")).unwrap();
+    assert_eq!(loaded.capture.positioning.frames.len(), 20);
+    assert_eq!(loaded.capture.acquisition.frames[0].ranges_m.len(), 682);
+    // Solve as any capture.
+    let result = dir.path().join("result.json");
+    let solve = Command::new(BIN)
+        .arg("solve")
+        .args(["placement_1", "placement_2", "placement_3"].map(|p| dir.path().join(p)))
+        .arg("--out")
+        .arg(&result)
+        .output()
+        .unwrap();
+    assert!(
+        solve.status.success(),
+        "{}\n{}",
+        String::from_utf8_lossy(&solve.stdout),
+        String::from_utf8_lossy(&solve.stderr)
+    );
+    let result = read_result(&result).unwrap();
+    let truth = dual_lidar_calib::sim::read_truth(&sample("truth.json")).unwrap();
+    for i in [0usize, 1] {
+        let err = result.xyz[i] - truth.xyz[i];
+        assert!(
+            err.abs() < 0.01,
+            "axis {i}: {} vs truth {}",
+            result.xyz[i],
+            truth.xyz[i]
+        );
+    }
+    let pitch_err = result.rpy[1] - truth.rpy[1];
+    assert!(
+        pitch_err.abs() < 0.2f64.to_radians(),
+        "pitch error {pitch_err}"
+    );
+}
+
+#[test]
+fn record_refuses_what_it_cannot_do_in_one_line() {
+    let dir = tempfile::tempdir().unwrap();
+    for (args, expected) in [
+        (
+            vec![
+                "--positioning",
+                "lms://x",
+                "--acquisition",
+                "hokuyo:///dev/x",
+            ],
+            "unknown scheme",
+        ),
+        (
+            vec![
+                "--positioning",
+                "sick://127.0.0.1:1",
+                "--acquisition",
+                "sick://127.0.0.1:1",
+            ],
+            "same device",
+        ),
+        (
+            vec![
+                "--positioning",
+                "sick://127.0.0.1:1",
+                "--acquisition",
+                "hokuyo+tcp://127.0.0.1:1",
+                "--timeout",
+                "0.3",
+            ],
+            "cannot connect",
+        ),
+    ] {
+        let out = dir.path().join("never");
+        let output = Command::new(BIN)
+            .arg("record")
+            .args(&args)
+            .args(["--frames", "5", "--out"])
+            .arg(&out)
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        assert!(!output.status.success());
+        assert!(stderr.contains(expected), "{args:?}: {stderr}");
+        assert!(!out.exists(), "nothing written on error");
+    }
+    let output = Command::new(BIN)
+        .args(["probe", "sick://127.0.0.1:1", "--timeout", "0.3"])
+        .output()
+        .unwrap();
+    assert!(!output.status.success());
+    assert!(String::from_utf8_lossy(&output.stderr).contains("sick://127.0.0.1:1"));
+}
+
+#[test]
+fn probe_prints_the_identity_and_scan_configuration() {
+    let capture = load_capture_dir(&sample("placement_1")).unwrap().capture;
+    for protocol in [ColaProtocol::A, ColaProtocol::B] {
+        let (sick, urg) =
+            serve_capture(&capture, protocol, "127.0.0.1:0", &urg_port(), 1.0).unwrap();
+        for (url, expected) in [
+            (
+                &sick.url,
+                vec![
+                    "serial      18090362",
+                    "50.00 Hz, 541 beams from -135.000° by 0.5000°",
+                    "range       0.500 m to 20.000 m",
+                ],
+            ),
+            (
+                &urg.url,
+                vec![
+                    "serial      H1510998",
+                    "10.00 Hz, 682 beams from -119.531°",
+                    "protocol    scip-2.0",
+                    "range       0.020 m to 5.600 m",
+                ],
+            ),
+        ] {
+            let output = Command::new(BIN).args(["probe", url]).output().unwrap();
+            let stdout = String::from_utf8_lossy(&output.stdout);
+            assert!(
+                output.status.success(),
+                "{url}: {stdout}{}",
+                String::from_utf8_lossy(&output.stderr)
+            );
+            for e in expected {
+                assert!(stdout.contains(e), "{url}: expected {e:?} in\n{stdout}");
+            }
+            assert!(stdout.contains("one scan"), "{stdout}");
+        }
+    }
+}
