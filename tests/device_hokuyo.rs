@@ -204,3 +204,47 @@ fn a_dropped_connection_is_restored_by_the_live_thread() {
     let status = live.stop();
     assert_eq!(status.state, LinkState::Stopped);
 }
+
+/// The real URG-04LX-UG01 GD replies (../shared/data/hokuyo) through the
+/// driver's conversion: 682 beams from step 44 at −119.53° to step 725 at
+/// +119.88°, counter-clockwise; error codes (below DMIN 20 mm) no return;
+/// every other value its millimetres.
+#[test]
+fn the_real_urg_replies_become_frames_with_the_ug01_geometry() {
+    use dual_lidar_calib::device::hokuyo::UrgParams;
+    use dual_lidar_calib::device::scip::{parse_reply, parse_scan};
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/hokuyo");
+    if !dir.exists() {
+        eprintln!(
+            "skipped: {} not found (the real URG replies live in ../shared/data)",
+            dir.display()
+        );
+        return;
+    }
+    for name in ["a", "b", "c"] {
+        let path = dir.join(format!("urg04lx_ug01_GD0044072501_capture_{name}.scip"));
+        let bytes = std::fs::read(&path).unwrap();
+        let scan = parse_scan(&parse_reply(&bytes).unwrap()).unwrap();
+        let frame = UrgParams::URG_04LX.frame(&scan, None);
+        assert_eq!(frame.ranges_m.len(), 682, "{name}");
+        assert!((frame.angle_min_rad.to_degrees() + 119.531_25).abs() < 1e-9);
+        let last = frame.bearing_rad(681).to_degrees();
+        assert!((last - 119.882_812_5).abs() < 1e-9, "{last}");
+        let mut returns = 0;
+        for (i, &v) in scan.values.iter().enumerate() {
+            match frame.valid_range_m(i) {
+                Some(r) => {
+                    assert!(v >= 20, "{name} beam {i}: code {v} became a range");
+                    assert!((r - f64::from(v) / 1000.0).abs() < 1e-12);
+                    returns += 1;
+                }
+                None => assert!(!(20..=5600).contains(&v), "{name} beam {i}: {v} mm lost"),
+            }
+        }
+        eprintln!(
+            "capture {name}: {returns} returns of 682, timestamp {} ms",
+            scan.timestamp_ms
+        );
+        assert!(returns > 300, "{name}: {returns}");
+    }
+}

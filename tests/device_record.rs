@@ -50,13 +50,6 @@ fn record_with_rig(placement: &str, protocol: ColaProtocol, out: &Path, frames: 
             outcome = Some(o);
             break;
         }
-        let s = rig.snapshot();
-        assert!(
-            s.view(dual_lidar_calib::scan::SensorRole::Positioning)
-                .is_some()
-                || s.capture.is_some()
-                || true
-        );
         std::thread::sleep(Duration::from_millis(10));
     }
     let recorded = outcome.expect("the capture finishes").unwrap();
@@ -278,4 +271,42 @@ fn probe_prints_the_identity_and_scan_configuration() {
             assert!(stdout.contains("one scan"), "{stdout}");
         }
     }
+}
+
+#[test]
+fn a_lidar_that_dies_during_a_capture_ends_it_with_a_message_naming_it() {
+    let capture = load_capture_dir(&sample("placement_1")).unwrap().capture;
+    let urg_port = UrgPort::Tcp("127.0.0.1:0".into());
+    let (sick, urg) =
+        serve_capture(&capture, ColaProtocol::B, "127.0.0.1:0", &urg_port, 2.0).unwrap();
+    let mut config = RigConfig::new(
+        Some(DeviceUrl::parse(&sick.url).unwrap()),
+        Some(DeviceUrl::parse(&urg.url).unwrap()),
+    );
+    config.capture_stall = Duration::from_millis(1500);
+    let rig = LiveRig::start(config).unwrap();
+    rig.wait_streaming(Duration::from_secs(10)).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("capture");
+    rig.capture(out.clone(), 60);
+    std::thread::sleep(Duration::from_millis(500));
+    urg.stop(); // the URG goes away; the SICK goes on streaming
+    let mut outcome = None;
+    for _ in 0..1000 {
+        if let Some(o) = rig.take_finished() {
+            outcome = Some(o);
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    let error = outcome.expect("the capture ends").unwrap_err();
+    assert!(
+        error.contains("stalled") && error.contains("acquisition lidar"),
+        "{error}"
+    );
+    // What was recorded is kept, and loads.
+    let loaded = load_capture_dir(&out).unwrap();
+    assert_eq!(loaded.capture.positioning.frames.len(), 60);
+    assert!(!loaded.capture.acquisition.frames.is_empty());
+    rig.stop();
 }

@@ -24,6 +24,7 @@ fn solved(size: [f32; 2], dark: bool) -> Harness<'static, App> {
         config_dir: None,
         show_frame_time: false,
         bag: None,
+        live: None,
     };
     let mut h = Harness::builder().with_size(size).wgpu().build_ui_state(
         move |ui, app: &mut App| {

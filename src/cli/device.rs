@@ -260,9 +260,15 @@ pub fn run_emulate(args: EmulateArgs) -> anyhow::Result<()> {
         sick.url, urg.url
     );
     std::io::stdout().flush()?;
-    let until = args
-        .seconds
-        .map(|s| Instant::now() + Duration::from_secs_f64(s.max(0.0)));
+    let until = match args.seconds {
+        Some(s) => Some(
+            Duration::try_from_secs_f64(s)
+                .ok()
+                .and_then(|d| Instant::now().checked_add(d))
+                .with_context(|| format!("--seconds {s}: give a number of seconds"))?,
+        ),
+        None => None,
+    };
     while until.is_none_or(|u| Instant::now() < u) {
         std::thread::sleep(Duration::from_millis(100));
     }

@@ -25,6 +25,12 @@ pub struct GuiArgs {
     /// A ROS bag (file or rosbag2 directory) to open in the bag window.
     #[arg(long)]
     pub bag: Option<PathBuf>,
+    /// A live positioning lidar to connect to (sick://HOST, hokuyo:///dev/ttyACM0, ...).
+    #[arg(long)]
+    pub positioning: Option<String>,
+    /// A live acquisition lidar to connect to.
+    #[arg(long)]
+    pub acquisition: Option<String>,
 }
 
 pub fn run(args: GuiArgs) -> anyhow::Result<()> {
@@ -41,5 +47,7 @@ pub fn run(args: GuiArgs) -> anyhow::Result<()> {
         config_dir,
         show_frame_time: true,
         bag: args.bag,
+        live: (args.positioning.is_some() || args.acquisition.is_some())
+            .then_some((args.positioning, args.acquisition)),
     })
 }

@@ -201,15 +201,29 @@ impl HokuyoDriver {
             })
     }
 
-    /// Reads and forgets whatever arrives until the line is quiet for `quiet`.
+    /// Reads and forgets whatever arrives until the line is quiet for
+    /// `quiet`, for at most the reply timeout (a device that never stops
+    /// talking is not waited for).
     fn drain(&mut self, quiet: Duration) {
-        while read_until(self.link.as_mut(), &mut self.chunk, Instant::now() + quiet).is_ok() {}
+        let end = Instant::now() + self.timeouts.reply;
+        while Instant::now() < end
+            && read_until(
+                self.link.as_mut(),
+                &mut self.chunk,
+                (Instant::now() + quiet).min(end),
+            )
+            .is_ok()
+        {}
         self.splitter.clear();
     }
 
-    /// The next reply's bytes, waiting at most `timeout`.
-    fn next_raw(&mut self, what: &str, timeout: Duration) -> Result<Vec<u8>, DeviceError> {
-        let deadline = Instant::now() + timeout;
+    /// The next reply's bytes, by `deadline`; a timeout reports `timeout`.
+    fn next_raw(
+        &mut self,
+        what: &str,
+        deadline: Instant,
+        timeout: Duration,
+    ) -> Result<Vec<u8>, DeviceError> {
         loop {
             if let Some(reply) = self.splitter.next_reply() {
                 return Ok(reply);
@@ -227,10 +241,10 @@ impl HokuyoDriver {
     /// Waits for the reply whose echo starts with `echo`, not checksummed
     /// (the `SCIP2.0` reply of a SCIP 1.1 sensor has none).
     fn await_raw(&mut self, echo: &str) -> Result<(), DeviceError> {
-        let deadline = Instant::now() + self.timeouts.reply;
+        let timeout = self.timeouts.reply;
+        let deadline = Instant::now() + timeout;
         loop {
-            let left = deadline.saturating_duration_since(Instant::now());
-            let raw = self.next_raw(echo, left.max(Duration::from_millis(1)))?;
+            let raw = self.next_raw(echo, deadline, timeout)?;
             if raw.starts_with(echo.as_bytes()) {
                 return Ok(());
             }
@@ -240,30 +254,42 @@ impl HokuyoDriver {
     /// Sends `command` and waits for its checksummed reply (echo starting with `echo`).
     fn command(&mut self, command: &ScipCommand, echo: &str) -> Result<Reply, DeviceError> {
         self.send(command)?;
-        self.await_reply(echo, self.timeouts.reply)
+        let timeout = self.timeouts.reply;
+        self.await_reply(echo, Instant::now() + timeout, timeout)
     }
 
-    fn await_reply(&mut self, echo: &str, timeout: Duration) -> Result<Reply, DeviceError> {
-        let deadline = Instant::now() + timeout;
+    /// The next reply to `echo` by `deadline`. Replies to other commands
+    /// are skipped; a reply with garbage before it, or run into by a reply
+    /// cut off, is found again at its echo, and the damage is counted.
+    fn await_reply(
+        &mut self,
+        echo: &str,
+        deadline: Instant,
+        timeout: Duration,
+    ) -> Result<Reply, DeviceError> {
         loop {
-            let left = deadline.saturating_duration_since(Instant::now());
-            let raw = self.next_raw(echo, left.max(Duration::from_millis(1)))?;
-            match parse_reply(&raw) {
+            let raw = self.next_raw(echo, deadline, timeout)?;
+            let damaged = match parse_reply(&raw) {
                 Ok(reply) if reply.echo.starts_with(echo) => return Ok(reply),
-                // Someone else's reply (a scan still streaming while we wait for QT).
-                Ok(_) => {}
-                Err(_) => {
-                    self.bad_replies += 1;
-                    // A reply cut off (or garbage) runs into the next one: the
-                    // next reply starts at a line that begins with the echo.
-                    let start = format!("\n{echo}");
-                    if let Some(at) = raw.windows(start.len()).position(|w| w == start.as_bytes()) {
-                        if let Ok(reply) = parse_reply(raw.get(at + 1..).unwrap_or_default()) {
-                            return Ok(reply);
-                        }
-                    }
-                }
+                Ok(_) => false,
+                Err(_) => true,
+            };
+            let key = echo.as_bytes();
+            let found = (1..raw.len())
+                .filter(|&at| raw.get(at..).is_some_and(|rest| rest.starts_with(key)))
+                .find_map(|at| {
+                    parse_reply(raw.get(at..).unwrap_or_default())
+                        .ok()
+                        .filter(|r| r.echo.starts_with(echo))
+                });
+            if damaged || found.is_some() {
+                self.bad_replies += 1;
             }
+            if let Some(reply) = found {
+                return Ok(reply);
+            }
+            // Otherwise a whole reply to another command (a scan still
+            // streaming while QT is awaited): skipped.
         }
     }
 
@@ -274,7 +300,7 @@ impl HokuyoDriver {
             status => Err(DeviceError::Refused {
                 url: self.url.clone(),
                 what: "laser on (BM)".into(),
-                message: format!("status {status} ({})", status_meaning(status)),
+                message: format!("status {status} ({})", status_meaning("BM", status)),
             }),
         }
     }
@@ -286,7 +312,12 @@ impl HokuyoDriver {
             frame: self.params.frame(scan, Some(host)),
             host_time_s: host,
             device_time_s: Some(device_ms as f64 * 1e-3),
-            device_counter: None,
+            // The URG has no scan counter; its clock in scan periods stands in
+            // for one, so that scans lost on the way are counted.
+            device_counter: Some(
+                (device_ms as f64 * f64::from(self.params.scan_rpm.max(1)) / 60_000.0).round()
+                    as u64,
+            ),
         }
     }
 
@@ -312,21 +343,27 @@ impl HokuyoDriver {
     }
 }
 
-/// A SCIP status code in words (common codes of `MD`/`GD`/`BM`).
-pub fn status_meaning(status: &str) -> &'static str {
-    match status {
-        "00" => "ok",
-        "99" => "ok, streamed data",
-        "01" => "starting step has a non-numeric value",
-        "02" => "laser already on",
-        "03" => "laser malfunction",
-        "04" => "end step has a non-numeric value",
-        "05" => "cluster count has a non-numeric value",
-        "06" => "end step out of range",
-        "07" => "end step is smaller than the starting step",
-        "0E" => "command not supported (already SCIP 2.0)",
-        "10" => "laser is off",
-        "50" | "51" | "52" | "53" => "hardware trouble",
+/// A SCIP 2.0 status of `command` (`BM`, `GD`/`MD`, ...) in words.
+pub fn status_meaning(command: &str, status: &str) -> &'static str {
+    let scan = matches!(command.get(..2), Some("GD" | "GS" | "MD" | "MS"));
+    match (status, scan) {
+        ("00", _) => "ok",
+        ("99", _) => "ok, streamed data",
+        ("01", false) if command.starts_with("BM") => {
+            "the laser cannot be switched on (malfunction)"
+        }
+        ("02", false) if command.starts_with("BM") => "laser already on",
+        ("01", true) => "the starting step is not a number",
+        ("02", true) => "the end step is not a number",
+        ("03", true) => "the cluster count is not a number",
+        ("04", true) => "the end step is out of range",
+        ("05", true) => "the end step is smaller than the starting step",
+        ("06", true) => "the scan interval is not a number",
+        ("07", true) => "the scan count is not a number",
+        ("10", true) => "the laser is off",
+        ("98", _) => "resumed after the laser was checked",
+        ("0E", _) => "command not supported",
+        (s, _) if s.starts_with('5') => "hardware trouble (see the URG's manual)",
         _ => "see the SCIP 2.0 specification",
     }
 }
@@ -348,17 +385,17 @@ impl LidarDriver for HokuyoDriver {
             status => Err(DeviceError::Refused {
                 url: self.url.clone(),
                 what: "the scan stream (MD)".into(),
-                message: format!("status {status} ({})", status_meaning(status)),
+                message: format!("status {status} ({})", status_meaning("MD", status)),
             }),
         }
     }
 
     fn next_frame(&mut self) -> Result<LiveFrame, DeviceError> {
-        let deadline = Instant::now() + self.timeouts.stream;
+        let timeout = self.timeouts.stream;
+        let deadline = Instant::now() + timeout;
         loop {
-            let left = deadline.saturating_duration_since(Instant::now());
             let reply = self
-                .await_reply("MD", left.max(Duration::from_millis(1)))
+                .await_reply("MD", deadline, timeout)
                 .map_err(|e| match e {
                     DeviceError::Timeout { url, timeout, .. } => DeviceError::Timeout {
                         url,
@@ -387,12 +424,13 @@ impl LidarDriver for HokuyoDriver {
 
     fn stop_stream(&mut self) -> Result<(), DeviceError> {
         self.send(&ScipCommand::Quit)?;
-        let _ = self.await_reply("QT", Duration::from_millis(500));
+        let wait = Duration::from_millis(500);
+        let _ = self.await_reply("QT", Instant::now() + wait, wait);
         Ok(())
     }
 
     fn decode_errors(&self) -> u64 {
-        self.bad_replies + u64::from(self.splitter.dropped_bytes > 0)
+        self.bad_replies + self.splitter.drops
     }
 }
 
@@ -429,6 +467,15 @@ mod tests {
         let step = std::f64::consts::TAU / 1024.0;
         assert!((f.angle_min_rad - (44.5 - 384.0) * step).abs() < 1e-12);
         assert!((f.angle_increment_rad - 2.0 * step).abs() < 1e-12);
+    }
+
+    #[test]
+    fn status_codes_mean_what_the_specification_says_per_command() {
+        assert_eq!(status_meaning("BM", "02"), "laser already on");
+        assert!(status_meaning("BM", "01").contains("malfunction"));
+        assert!(status_meaning("MD0044072501000", "04").contains("out of range"));
+        assert!(status_meaning("GD0044072501", "05").contains("smaller"));
+        assert!(status_meaning("GD0044072501", "10").contains("off"));
     }
 
     #[test]

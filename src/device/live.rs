@@ -6,7 +6,7 @@
 
 use std::collections::VecDeque;
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::mpsc::{sync_channel, Receiver, RecvTimeoutError, TrySendError};
+use std::sync::mpsc::{sync_channel, Receiver, TrySendError};
 use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
@@ -94,7 +94,7 @@ pub struct LiveStatus {
 impl LiveStatus {
     /// One line: state, rate, counters, error.
     pub fn line(&self) -> String {
-        let mut text = format!("{}", self.state.words());
+        let mut text = self.state.words();
         if self.state == LinkState::Streaming {
             text += &format!(" at {:.1} Hz", self.rate_hz);
         }
@@ -159,10 +159,7 @@ impl LiveDevice {
 
     /// The next frame, waiting at most `timeout`.
     pub fn recv_timeout(&self, timeout: Duration) -> Option<LiveFrame> {
-        match self.frames.recv_timeout(timeout) {
-            Ok(f) => Some(f),
-            Err(RecvTimeoutError::Timeout | RecvTimeoutError::Disconnected) => None,
-        }
+        self.frames.recv_timeout(timeout).ok()
     }
 
     /// Has the thread ended (stopped, or failed without reconnecting)?
@@ -241,7 +238,9 @@ fn run(
         if !options.reconnect {
             break;
         }
-        let until = Instant::now() + backoff;
+        let until = Instant::now()
+            .checked_add(backoff)
+            .unwrap_or_else(Instant::now);
         while !stop.load(Ordering::Relaxed) {
             let left = until.saturating_duration_since(Instant::now());
             if left.is_zero() {
@@ -254,7 +253,7 @@ fn run(
             });
             std::thread::sleep(left.min(Duration::from_millis(50)));
         }
-        backoff = (backoff * 2).min(options.backoff_max);
+        backoff = backoff.saturating_mul(2).min(options.backoff_max);
     }
     update(status, |s| {
         s.state = LinkState::Stopped;
@@ -272,6 +271,8 @@ fn stream(
 ) -> Result<(), super::DeviceError> {
     let mut arrivals: VecDeque<Instant> = VecDeque::with_capacity(128);
     let mut last_counter: Option<u64> = None;
+    let mut previous_rate = 0.0;
+    let mut settings = driver.settings().clone();
     while !stop.load(Ordering::Relaxed) {
         let frame = driver.next_frame();
         let decode_errors = errors_before + driver.decode_errors();
@@ -290,10 +291,18 @@ fn stream(
         {
             arrivals.pop_front();
         }
+        // Two frames from one read share an instant: no rate until the
+        // frames span 20 ms.
         let rate = match (arrivals.front(), arrivals.len()) {
-            (Some(&first), n) if n >= 2 => (n - 1) as f64 / now.duration_since(first).as_secs_f64(),
+            (Some(&first), n)
+                if n >= 2 && now.duration_since(first) >= Duration::from_millis(20) =>
+            {
+                (n - 1) as f64 / now.duration_since(first).as_secs_f64()
+            }
+            (_, _) if arrivals.len() >= 2 => previous_rate,
             _ => 0.0,
         };
+        previous_rate = rate;
         let gap = match (last_counter, frame.device_counter) {
             (Some(a), Some(b)) if b > a + 1 => b - a - 1,
             _ => 0,
@@ -305,7 +314,15 @@ fn stream(
             // Nobody listens any more: stop.
             Err(TrySendError::Disconnected(_)) => return Ok(()),
         };
+        // A driver may learn its geometry from the first scan.
+        let changed = (driver.settings() != &settings).then(|| driver.settings().clone());
+        if let Some(new) = &changed {
+            settings = new.clone();
+        }
         update(status, |s| {
+            if let Some(new) = changed {
+                s.settings = Some(new);
+            }
             s.frames += 1;
             s.dropped += dropped;
             s.missed += gap;

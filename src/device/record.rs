@@ -10,7 +10,10 @@
 //! ```
 //!
 //! The directory loads like any capture (`io::load_capture_dir` reads
-//! `.jsonl`), before `finish` too: a crash loses at most the frame being written.
+//! `.jsonl`), before `finish` too: each line is handed to the operating
+//! system as it is written, so a crash of the program loses at most the
+//! frame being written; `finish` makes the files durable (fsync) against a
+//! power loss.
 
 use std::path::{Path, PathBuf};
 

@@ -237,7 +237,8 @@ impl Drop for LiveRig {
 
 struct Capturing {
     recorder: CaptureRecorder,
-    last_progress: Instant,
+    /// When each lidar last added a frame it still needed.
+    last_progress: [Instant; 2],
     counts: (usize, usize),
 }
 
@@ -249,8 +250,9 @@ fn run(
     commands: &Receiver<RigCommand>,
 ) {
     let mut capturing: Option<Capturing> = None;
+    let mut finishing: Vec<JoinHandle<Result<RecordedCapture, String>>> = Vec::new();
     let mut newest: [Option<LiveFrame>; 2] = [None, None];
-    let mut last_view = [Instant::now() - Duration::from_secs(3600); 2];
+    let mut last_view: [Option<Instant>; 2] = [None, None];
     let view_period = (config.view_hz > 0.0).then(|| Duration::from_secs_f64(1.0 / config.view_hz));
     let finish = |result: Result<RecordedCapture, String>| {
         if let Ok(mut s) = shared.lock() {
@@ -270,7 +272,7 @@ fn run(
                         Ok(recorder) => {
                             capturing = Some(Capturing {
                                 recorder,
-                                last_progress: Instant::now(),
+                                last_progress: [Instant::now(); 2],
                                 counts: (0, 0),
                             })
                         }
@@ -298,10 +300,13 @@ fn run(
             while let Some(frame) = device.try_recv() {
                 any = true;
                 if let Some(c) = &mut capturing {
+                    let before = c.counts;
                     match c.recorder.append(role, &frame) {
                         Ok(_) => {
                             c.counts = c.recorder.counts();
-                            c.last_progress = Instant::now();
+                            if c.counts != before {
+                                c.last_progress[slot(role)] = Instant::now();
+                            }
                         }
                         Err(e) => failed = Some(e.to_string()),
                     }
@@ -310,9 +315,13 @@ fn run(
             }
         }
         if let Some(c) = &capturing {
-            if c.last_progress.elapsed() > config.capture_stall {
+            let wanted = c.recorder.frames_wanted();
+            let short = [c.counts.0 < wanted, c.counts.1 < wanted];
+            if let Some(role) = ROLES.into_iter().find(|&r| {
+                short[slot(r)] && c.last_progress[slot(r)].elapsed() > config.capture_stall
+            }) {
                 failed = Some(format!(
-                    "capture stalled: no frame for {:.0} s; {} holds the {} + {} frames recorded",
+                    "capture stalled: the {role} lidar sent no frame for {:.0} s; {} holds the {} + {} frames recorded",
                     config.capture_stall.as_secs_f64(),
                     c.recorder.dir().display(),
                     c.counts.0,
@@ -326,18 +335,25 @@ fn run(
         }
         if capturing.as_ref().is_some_and(|c| c.recorder.is_done()) {
             if let Some(c) = capturing.take() {
-                finish(c.recorder.finish().map_err(|e| e.to_string()));
+                // Reading the capture back and checking it takes a while
+                // for long captures: not on this thread, which feeds the views.
+                finishing.push(std::thread::spawn(move || {
+                    c.recorder.finish().map_err(|e| e.to_string())
+                }));
             }
+        }
+        for done in extract_finished(&mut finishing) {
+            finish(done);
         }
         let mut views: [Option<Arc<LiveView>>; 2] = [None, None];
         if let Some(period) = view_period {
             for role in ROLES {
                 let k = slot(role);
-                if last_view[k].elapsed() < period {
+                if last_view[k].is_some_and(|t| t.elapsed() < period) {
                     continue;
                 }
                 if let Some(frame) = newest[k].take() {
-                    last_view[k] = Instant::now();
+                    last_view[k] = Some(Instant::now());
                     let scan = Scan {
                         sensor: Some(role),
                         model: None,
@@ -370,9 +386,36 @@ fn run(
             std::thread::sleep(Duration::from_millis(5));
         }
     }
-    for device in devices.into_iter().flatten() {
-        device.request_stop();
+    for handle in finishing {
+        if let Ok(done) = handle.join() {
+            finish(done);
+        }
     }
+    // Joined here, off every front end's thread, so the ports are free once the rig has ended.
+    for device in devices.into_iter().flatten() {
+        device.stop();
+    }
+}
+
+/// The results of the finishing threads that have ended.
+fn extract_finished(
+    finishing: &mut Vec<JoinHandle<Result<RecordedCapture, String>>>,
+) -> Vec<Result<RecordedCapture, String>> {
+    let mut done = Vec::new();
+    let mut k = 0;
+    while k < finishing.len() {
+        if finishing[k].is_finished() {
+            let handle = finishing.swap_remove(k);
+            done.push(
+                handle
+                    .join()
+                    .unwrap_or_else(|_| Err("the capture could not be completed".into())),
+            );
+        } else {
+            k += 1;
+        }
+    }
+    done
 }
 
 fn start_capture(

@@ -92,7 +92,8 @@ pub fn parse_reply(bytes: &[u8]) -> Result<Reply, ScipError> {
         Ok(body.to_vec())
     };
     let status_line = lines[1];
-    // A status of "0" + checksum-less forms exist in SCIP 1.1; 2.0 always checksums.
+    // SCIP 2.0 checksums the status line; the checksum-less "0" of a SCIP 1.1
+    // sensor answering `SCIP2.0` is read by the driver without this parser.
     let status = strip(1, status_line)?;
     let mut rest = Vec::with_capacity(lines.len() - 2);
     for (k, line) in lines.iter().enumerate().skip(2) {
@@ -209,6 +210,8 @@ pub struct ReplySplitter {
     buf: Vec<u8>,
     /// Bytes dropped because no reply ended in them.
     pub dropped_bytes: u64,
+    /// Times bytes were dropped.
+    pub drops: u64,
 }
 
 impl ReplySplitter {
@@ -220,6 +223,7 @@ impl ReplySplitter {
             // Keep the last byte: it may be the first LF of an end.
             let drop = self.buf.len() - 1;
             self.dropped_bytes += drop as u64;
+            self.drops += 1;
             self.buf.drain(..drop);
         }
     }

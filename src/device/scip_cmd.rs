@@ -232,7 +232,7 @@ mod tests {
         let scan = parse_scan(&parse_reply(&bytes).unwrap()).unwrap();
         assert_eq!(scan.values, values);
         assert_eq!(scan.timestamp_ms, 0x123456);
-        let two = encode_scan("GS0044072501", "00", 7, &values[..100], 2);
+        let two = encode_scan("GS0044014301", "00", 7, &values[..100], 2);
         let scan = parse_scan(&parse_reply(&two).unwrap()).unwrap();
         assert_eq!(scan.values.len(), 100, "{scan:?}");
         let info = encode_info(

@@ -36,13 +36,18 @@ const HINT: &str = "is it a SICK LMS1xx/TiM? CoLa-A listens on port 2111, CoLa-B
 /// SICK's error code for "access denied" (`sFA 1`): log in first.
 const ACCESS_DENIED: u16 = 1;
 
-/// Measuring range by model: LMS1xx 0.5–20 m, TiM 0.05–25 m, LMS5xx 0.7–80 m.
+/// Measuring range by model (data sheets): LMS14x 0.5–40 m, LMS15x
+/// 0.5–50 m, other LMS1xx 0.5–20 m, TiM 0.05–25 m, LMS5xx 0.7–80 m.
 pub fn range_limits_m(model: &str) -> (f64, f64) {
     let m = model.to_ascii_uppercase();
     if m.contains("TIM") {
         (0.05, 25.0)
     } else if m.contains("LMS5") {
         (0.7, 80.0)
+    } else if m.contains("LMS15") {
+        (0.5, 50.0)
+    } else if m.contains("LMS14") {
+        (0.5, 40.0)
     } else {
         (0.5, 20.0)
     }
@@ -221,11 +226,8 @@ impl SickDriver {
         what: &str,
         mut pick: impl FnMut(Reply) -> Option<T>,
     ) -> Option<T> {
-        match self.request(command, what, |r| pick(r).map(Ok)) {
-            Ok(v) => Some(v),
-            Err(DeviceError::Refused { .. }) | Err(DeviceError::Timeout { .. }) => None,
-            Err(_) => None,
-        }
+        // Refused, unanswered or lost: the caller goes on without it.
+        self.request(command, what, |r| pick(r).map(Ok)).ok()
     }
 
     fn login(&mut self) -> Result<(), DeviceError> {
@@ -268,10 +270,12 @@ impl SickDriver {
                 url: self.url.clone(),
                 message: e.to_string(),
             })?;
-        if self.settings.beams == 0 || self.settings.frequency_hz == 0.0 {
-            self.settings.beams = frame.ranges_m.len();
-            self.settings.angle_min_rad = frame.angle_min_rad;
-            self.settings.angle_increment_rad = frame.angle_increment_rad;
+        // The frames are what the device sends (LMPoutputRange may narrow
+        // the measured sector that LMPscancfg gives): they set the geometry.
+        self.settings.beams = frame.ranges_m.len();
+        self.settings.angle_min_rad = frame.angle_min_rad;
+        self.settings.angle_increment_rad = frame.angle_increment_rad;
+        if scan.scan_frequency_hz > 0.0 {
             self.settings.frequency_hz = scan.scan_frequency_hz;
         }
         let device_us = self.clock.unwrap(u64::from(scan.time_since_startup_us));
@@ -294,6 +298,17 @@ impl LidarDriver for SickDriver {
     }
 
     fn start_stream(&mut self) -> Result<(), DeviceError> {
+        // As sick_scan_xd does: log in, start measuring, run; a device that
+        // refuses any of these may still stream, so only the stream's own
+        // acknowledgement decides.
+        if self.login().is_ok() {
+            for method in [Command::start_measurement(), Command::run()] {
+                let _ = self.request(&method, "sMN", |r| match r {
+                    Reply::MethodAck { .. } => Some(Ok(())),
+                    _ => None,
+                });
+            }
+        }
         match self.enable_stream(true) {
             Err(DeviceError::Refused { message, .. })
                 if !self.logged_in && message.starts_with(&format!("sFA {ACCESS_DENIED:X}:")) =>
@@ -347,5 +362,6 @@ mod tests {
         assert_eq!(super::range_limits_m("LMS10x_8"), (0.5, 20.0));
         assert_eq!(super::range_limits_m("TiM561"), (0.05, 25.0));
         assert_eq!(super::range_limits_m("LMS511"), (0.7, 80.0));
+        assert_eq!(super::range_limits_m("LMS151"), (0.5, 50.0));
     }
 }

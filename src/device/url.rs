@@ -72,7 +72,11 @@ impl DeviceUrl {
             if let Some(v6) = location.strip_prefix('[') {
                 let (host, after) = v6.split_once(']').ok_or_else(|| bad("unclosed '['"))?;
                 let port = match after.strip_prefix(':') {
-                    Some(p) => p.parse().map_err(|_| bad(&format!("port {p:?}")))?,
+                    Some(p) => p
+                        .parse()
+                        .ok()
+                        .filter(|&p: &u16| p > 0)
+                        .ok_or_else(|| bad(&format!("port {p:?}")))?,
                     None => default,
                 };
                 return Ok((host.to_string(), port));
@@ -113,7 +117,11 @@ impl DeviceUrl {
                     return Err(bad("no serial port path"));
                 }
                 let baud = match param("baud") {
-                    Some(b) => b.parse().map_err(|_| bad(&format!("baud {b:?}")))?,
+                    Some(b) => b
+                        .parse()
+                        .ok()
+                        .filter(|&b: &u32| b > 0)
+                        .ok_or_else(|| bad(&format!("baud {b:?}")))?,
                     None => 115_200,
                 };
                 Ok(DeviceUrl::HokuyoSerial {
@@ -235,6 +243,8 @@ mod tests {
             ("sick://h?speed=1", "unknown parameter"),
             ("hokuyo://", "no serial port"),
             ("hokuyo:///dev/x?baud=fast", "baud"),
+            ("hokuyo:///dev/x?baud=0", "baud"),
+            ("sick://[::1]:0", "port"),
         ] {
             let e = DeviceUrl::parse(url).unwrap_err().to_string();
             assert!(e.contains(why), "{url}: {e}");

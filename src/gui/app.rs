@@ -31,6 +31,8 @@ pub struct AppOptions {
     pub show_frame_time: bool,
     /// A ROS bag to open in the bag window.
     pub bag: Option<PathBuf>,
+    /// Device URLs (positioning, acquisition) to connect to in the live window.
+    pub live: Option<(Option<String>, Option<String>)>,
 }
 
 /// Replies of the app's own jobs (dialogs, its settings file).
@@ -101,6 +103,15 @@ impl CalibApp {
             app.push(ModelCommand::Bag(crate::gui::command::BagCommand::Open(
                 bag,
             )));
+        }
+        if let Some((positioning, acquisition)) = options.live {
+            app.panels.live.open = true;
+            app.push(ModelCommand::Live(
+                crate::gui::command::LiveCommand::Connect {
+                    positioning,
+                    acquisition,
+                },
+            ));
         }
         app.apply_queued();
         app

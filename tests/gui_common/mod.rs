@@ -20,6 +20,7 @@ pub fn options(captures: Vec<PathBuf>) -> AppOptions {
         config_dir: None,
         show_frame_time: false,
         bag: None,
+        live: None,
     }
 }
 

@@ -126,7 +126,7 @@ impl Urg {
                 &[
                     ("MODL", "URG-04LX-UG01".into()),
                     ("LASR", if self.laser_on { "ON" } else { "OFF" }.into()),
-                    ("SCSP", format!("Initial(600[rpm])")),
+                    ("SCSP", "Initial(600[rpm])".into()),
                     ("MESM", "Measuring by Normal Mode".into()),
                     ("SBPS", "USB only".into()),
                     ("TIME", format!("{:06X}", self.timestamp_ms())),
@@ -191,9 +191,9 @@ impl Urg {
 
     fn check_range(&self, first: u32, last: u32) -> Option<&'static str> {
         if last > self.params.amax {
-            Some("06")
+            Some("04")
         } else if last < first {
-            Some("07")
+            Some("05")
         } else {
             None
         }

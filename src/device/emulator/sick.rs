@@ -180,10 +180,8 @@ fn serve(
         if Faults::hits(faults.truncate_every, sent) {
             bytes.truncate(bytes.len() / 2);
         }
-        if Faults::hits(faults.garbage_every, sent) {
-            if stream.write_all(GARBAGE).is_err() {
-                return;
-            }
+        if Faults::hits(faults.garbage_every, sent) && stream.write_all(GARBAGE).is_err() {
+            return;
         }
         if stream.write_all(&bytes).is_err() {
             return;

@@ -183,9 +183,13 @@ impl LivePanel {
                     SensorRole::Positioning => "Positioning lidar (level)",
                     SensorRole::Acquisition => "Acquisition lidar (pitched)",
                 });
-                ui.add_enabled_ui(!connected, |ui| {
-                    form_ui(ui, role, &mut self.forms[k], &live.serial_ports, out)
-                });
+                if connected {
+                    // The device the rig runs, whatever the form says.
+                    let url = live.snapshot.status(role).map(|s| s.url.clone());
+                    ui.monospace(url.unwrap_or_else(|| "not used".into()));
+                } else {
+                    form_ui(ui, role, &mut self.forms[k], &live.serial_ports, out);
+                }
                 match live.snapshot.status(role) {
                     Some(status) => status_ui(ui, status),
                     None => {
@@ -219,9 +223,10 @@ impl LivePanel {
         self.capture_ui(ui, cx, out);
         ui.separator();
         let width = (ui.available_width() - 12.0) / 2.0;
+        let height = (ui.available_height() - 30.0).clamp(200.0, 420.0);
         ui.horizontal(|ui| {
             for role in [SensorRole::Positioning, SensorRole::Acquisition] {
-                ui.vertical(|ui| live_plot(ui, cx, role, [width.max(150.0), 320.0]));
+                ui.vertical(|ui| live_plot(ui, cx, role, [width.max(150.0), height]));
             }
         });
     }
