@@ -160,6 +160,14 @@ impl Urg {
                 if !self.laser_on {
                     return encode_status(&echo, "10");
                 }
+                let recorded = &self.config.recorded;
+                if let Some(reply) = recorded.get(self.frame % recorded.len().max(1)) {
+                    if reply.starts_with(line) {
+                        let reply = reply.clone();
+                        self.frame += 1;
+                        return reply;
+                    }
+                }
                 self.scan_reply(&echo, "00", first, last, cluster, three_chars)
             }
             ScipCommand::Stream {

@@ -50,6 +50,11 @@ pub struct EmulatorConfig {
     pub serial: String,
     /// A SICK that refuses `sEN LMDscandata` until `SetAccessMode` (to test the login path).
     pub login_required: bool,
+    /// Recorded device bytes replayed instead of scans made from `frames`:
+    /// a SICK's `LMDscandata` telegram payloads (in the emulator's dialect,
+    /// sent as they are), a URG's whole `GD`/`MD` replies (sent as they
+    /// are to a `GD` of the same steps).
+    pub recorded: Vec<Vec<u8>>,
 }
 
 impl EmulatorConfig {
@@ -61,6 +66,7 @@ impl EmulatorConfig {
             faults: Faults::default(),
             serial: "00000001".into(),
             login_required: false,
+            recorded: Vec::new(),
         }
     }
 }

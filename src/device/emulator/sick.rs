@@ -64,6 +64,25 @@ impl Lms {
         )
     }
 
+    /// The next recorded telegram payload, if the emulator replays a recording.
+    fn recorded_scan(&mut self) -> Option<Vec<u8>> {
+        let recorded = &self.config.recorded;
+        let payload = recorded.get(self.frame % recorded.len().max(1))?.clone();
+        self.frame += 1;
+        Some(payload)
+    }
+
+    /// The next streamed scan, framed: recorded bytes as they are, or a scan of the next frame.
+    fn next_scan_telegram(&mut self) -> Vec<u8> {
+        match self.recorded_scan() {
+            Some(payload) => cola::frame(self.protocol, &payload),
+            None => {
+                let scan = self.scan();
+                self.framed(&Reply::ScanData(Box::new(scan)))
+            }
+        }
+    }
+
     fn reply(&mut self, command: Command, logged_in: &mut bool, streaming: &mut bool) -> Reply {
         match command {
             Command::SetAccessMode { level, password } => {
@@ -96,7 +115,16 @@ impl Lms {
                         stop_rad_device: 225f64.to_radians(),
                     }],
                 }),
-                "LMDscandata" => Reply::ScanData(Box::new(self.scan())),
+                "LMDscandata" => match self.recorded_scan() {
+                    // A poll answers with `sRA`; a recording holds `sSN` telegrams.
+                    Some(payload) => match cola::parse_reply(self.protocol, &payload) {
+                        Ok(reply) => reply,
+                        Err(_) => Reply::DeviceError {
+                            code: UNKNOWN_INDEX,
+                        },
+                    },
+                    None => Reply::ScanData(Box::new(self.scan())),
+                },
                 _ => Reply::DeviceError {
                     code: UNKNOWN_INDEX,
                 },
@@ -162,8 +190,7 @@ fn serve(
             continue;
         }
         next_due += period;
-        let scan = lms.scan();
-        let mut bytes = lms.framed(&Reply::ScanData(Box::new(scan)));
+        let mut bytes = lms.next_scan_telegram();
         sent += 1;
         stats.scans_sent.fetch_add(1, Ordering::Relaxed);
         if Faults::hits(faults.corrupt_every, sent) {
