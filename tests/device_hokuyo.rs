@@ -111,20 +111,40 @@ fn faults_between_replies_are_counted_and_the_stream_goes_on() {
     let url = DeviceUrl::parse(&emulator.url).unwrap();
     let mut driver = open_driver(&url, &fast()).unwrap();
     driver.start_stream().unwrap();
+    let truth = sample_frames();
     let mut frames = 0;
     let start = Instant::now();
     while frames < 40 && start.elapsed() < Duration::from_secs(10) {
         let f = driver.next_frame().unwrap();
         assert_eq!(f.frame.ranges_m.len(), 682);
+        // Every frame that gets through is one of the replayed frames, whole.
+        let whole = truth.iter().any(|t| {
+            (0..682).all(|i| match (reported(t, i), f.frame.valid_range_m(i)) {
+                (Some(a), Some(b)) => (a - b).abs() < 1e-9,
+                (None, None) => true,
+                _ => false,
+            })
+        });
+        assert!(whole, "frame {frames} is not one the device sent");
         frames += 1;
     }
     assert_eq!(frames, 40);
-    let sent = emulator.stats.scans_sent();
-    // Corrupted and truncated scans are rejected; each is counted.
+    // Stop the device and read what it sent until the connection ends: every
+    // scan sent is then either delivered or counted as an error.
+    let stats = std::sync::Arc::clone(&emulator.stats);
+    emulator.stop();
+    while driver.next_frame().is_ok() {
+        frames += 1;
+    }
+    let sent = stats.scans_sent();
+    // Of every 105 scans, 35 carry garbage, 21 are cut off and 15 corrupted:
+    // the garbage is skipped (and counted), the others rejected (and counted).
+    let errors = driver.decode_errors();
+    assert!(errors >= (sent - 2) / 3, "{errors} errors in {sent} scans");
+    // (+1: a last scan cut off with nothing after it stays unfinished.)
     assert!(
-        driver.decode_errors() >= 5,
-        "{} errors in {sent} scans",
-        driver.decode_errors()
+        sent <= frames + errors + 1,
+        "scans lost uncounted: {sent} sent, {frames} taken, {errors} errors"
     );
 }
 

@@ -250,4 +250,49 @@ mod tests {
         assert_eq!(&v, b"1Dh");
         assert_eq!(decode_value(&v).unwrap(), 5432);
     }
+
+    proptest::proptest! {
+        /// Any bytes: the reply parser and the scan decoder answer, never panic.
+        #[test]
+        fn arbitrary_bytes_never_panic(bytes in proptest::collection::vec(proptest::prelude::any::<u8>(), 0..400)) {
+            if let Ok(reply) = parse_reply(&bytes) {
+                let _ = parse_scan(&reply);
+                let _ = parse_info(&reply);
+            }
+            let mut splitter = super::super::scip::ReplySplitter::default();
+            splitter.push(&bytes);
+            while splitter.next_reply().is_some() {}
+        }
+
+        /// Scans cut into arbitrary chunks come out of the splitter whole and decode.
+        #[test]
+        fn replies_split_anywhere_come_back_whole(
+            values in proptest::collection::vec(0u32..4096, 1..300),
+            cuts in proptest::collection::vec(1usize..200, 1..20),
+        ) {
+            let last = 44 + values.len() as u32 - 1;
+            let echo = format!("GD0044{last:04}01");
+            let one = encode_scan(&echo, "00", 99, &values, 3);
+            let stream: Vec<u8> = [one.clone(), one.clone()].concat();
+            let mut splitter = super::super::scip::ReplySplitter::default();
+            let mut replies = Vec::new();
+            let mut at = 0;
+            for cut in cuts.iter().cycle() {
+                if at >= stream.len() {
+                    break;
+                }
+                let end = (at + cut).min(stream.len());
+                splitter.push(&stream[at..end]);
+                at = end;
+                while let Some(r) = splitter.next_reply() {
+                    replies.push(r);
+                }
+            }
+            proptest::prop_assert_eq!(replies.len(), 2);
+            for r in replies {
+                let scan = parse_scan(&parse_reply(&r).unwrap()).unwrap();
+                proptest::prop_assert_eq!(&scan.values, &values);
+            }
+        }
+    }
 }
