@@ -3,28 +3,19 @@
 //! and over TCP; faults: garbage, truncated and corrupted replies, a
 //! dropped connection, a device that never answers.
 
+mod device_common;
+
 use std::time::{Duration, Instant};
 
+use device_common::fast;
 use dual_lidar_calib::device::emulator::{hokuyo, EmulatorConfig, Faults};
-use dual_lidar_calib::device::link::Timeouts;
 use dual_lidar_calib::device::live::{LinkState, LiveDevice, LiveOptions};
 use dual_lidar_calib::device::url::DeviceUrl;
 use dual_lidar_calib::device::{open_driver, DeviceError};
-use dual_lidar_calib::io::load_capture_dir;
 use dual_lidar_calib::scan::{ScanFrame, SensorRole};
 
 fn sample_frames() -> Vec<ScanFrame> {
-    let dir =
-        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("sample_scans/paper/placement_1");
-    load_capture_dir(&dir).unwrap().capture.acquisition.frames
-}
-
-fn fast() -> Timeouts {
-    Timeouts {
-        connect: Duration::from_secs(2),
-        reply: Duration::from_millis(700),
-        stream: Duration::from_millis(700),
-    }
+    device_common::sample_frames(SensorRole::Acquisition)
 }
 
 /// Range of beam `i` as the URG reports it: whole mm, error codes below DMIN.

@@ -4,29 +4,20 @@
 //! corrupted telegrams, a connection dropped mid-telegram and restored, a
 //! device that never answers.
 
+mod device_common;
+
 use std::time::{Duration, Instant};
 
+use device_common::fast;
 use dual_lidar_calib::device::cola::ColaProtocol;
 use dual_lidar_calib::device::emulator::{sick, EmulatorConfig, Faults};
-use dual_lidar_calib::device::link::Timeouts;
 use dual_lidar_calib::device::live::{LinkState, LiveDevice, LiveOptions};
 use dual_lidar_calib::device::url::DeviceUrl;
 use dual_lidar_calib::device::{open_driver, DeviceError, LidarDriver};
-use dual_lidar_calib::io::load_capture_dir;
 use dual_lidar_calib::scan::{ScanFrame, SensorRole};
 
 fn sample_frames() -> Vec<ScanFrame> {
-    let dir =
-        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("sample_scans/paper/placement_1");
-    load_capture_dir(&dir).unwrap().capture.positioning.frames
-}
-
-fn fast() -> Timeouts {
-    Timeouts {
-        connect: Duration::from_secs(2),
-        reply: Duration::from_millis(700),
-        stream: Duration::from_millis(700),
-    }
+    device_common::sample_frames(SensorRole::Positioning)
 }
 
 fn serve(

@@ -176,6 +176,31 @@ pub fn encode_scan(
     out
 }
 
+/// A SCIP 2.0 status of `command` (`BM`, `GD`/`MD`, ...) in words.
+pub fn status_meaning(command: &str, status: &str) -> &'static str {
+    let scan = matches!(command.get(..2), Some("GD" | "GS" | "MD" | "MS"));
+    match (status, scan) {
+        ("00", _) => "ok",
+        ("99", _) => "ok, streamed data",
+        ("01", false) if command.starts_with("BM") => {
+            "the laser cannot be switched on (malfunction)"
+        }
+        ("02", false) if command.starts_with("BM") => "laser already on",
+        ("01", true) => "the starting step is not a number",
+        ("02", true) => "the end step is not a number",
+        ("03", true) => "the cluster count is not a number",
+        ("04", true) => "the end step is out of range",
+        ("05", true) => "the end step is smaller than the starting step",
+        ("06", true) => "the scan interval is not a number",
+        ("07", true) => "the scan count is not a number",
+        ("10", true) => "the laser is off",
+        ("98", _) => "resumed after the laser was checked",
+        ("0E", _) => "command not supported",
+        (s, _) if s.starts_with('5') => "hardware trouble (see the URG's manual)",
+        _ => "see the SCIP 2.0 specification",
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::super::scip::{decode_value, parse_info, parse_reply, parse_scan};
@@ -223,6 +248,15 @@ mod tests {
         );
         assert_eq!(ScipCommand::parse(b"GDxx"), None);
         assert_eq!(ScipCommand::parse(b"ZZ"), None);
+    }
+
+    #[test]
+    fn status_codes_mean_what_the_specification_says_per_command() {
+        assert_eq!(status_meaning("BM", "02"), "laser already on");
+        assert!(status_meaning("BM", "01").contains("malfunction"));
+        assert!(status_meaning("MD0044072501000", "04").contains("out of range"));
+        assert!(status_meaning("GD0044072501", "05").contains("smaller"));
+        assert!(status_meaning("GD0044072501", "10").contains("off"));
     }
 
     #[test]

@@ -7,7 +7,10 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use super::{range_at, EmulatorConfig, EmulatorHandle, EmulatorStats, Faults, GARBAGE, TICK};
+use super::{
+    range_at, serve_connections, EmulatorConfig, EmulatorHandle, EmulatorStats, Faults, GARBAGE,
+    TICK,
+};
 use crate::device::hokuyo::UrgParams;
 use crate::device::scip_cmd::{encode_info, encode_scan, encode_status, ScipCommand};
 
@@ -358,27 +361,14 @@ pub fn serve_pty(config: EmulatorConfig) -> std::io::Result<EmulatorHandle> {
 pub fn serve_tcp(config: EmulatorConfig, bind: &str) -> std::io::Result<EmulatorHandle> {
     let listener = TcpListener::bind(bind)?;
     let url = format!("hokuyo+tcp://{}", listener.local_addr()?);
-    listener.set_nonblocking(true)?;
-    let stats = Arc::new(EmulatorStats::default());
-    let stop = Arc::new(AtomicBool::new(false));
-    let thread = {
-        let (stats, stop) = (Arc::clone(&stats), Arc::clone(&stop));
-        std::thread::Builder::new()
-            .name("emulated-urg".into())
-            .spawn(move || {
-                let mut urg = Urg::new(config);
-                while !stop.load(Ordering::Relaxed) {
-                    match listener.accept() {
-                        Ok((mut stream, _)) => {
-                            let first = stats.connections.fetch_add(1, Ordering::Relaxed) == 0;
-                            let _ = stream.set_nonblocking(false);
-                            serve(&mut stream, &mut urg, &stats, &stop, first);
-                            urg.stream = None;
-                        }
-                        Err(_) => std::thread::sleep(TICK),
-                    }
-                }
-            })?
-    };
-    Ok(EmulatorHandle::new(url, stats, stop, thread))
+    let mut urg = Urg::new(config);
+    serve_connections(
+        "emulated-urg",
+        url,
+        listener,
+        move |stream, stats, stop, first| {
+            serve(stream, &mut urg, stats, stop, first);
+            urg.stream = None;
+        },
+    )
 }

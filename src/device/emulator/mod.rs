@@ -140,6 +140,39 @@ impl Drop for EmulatorHandle {
     }
 }
 
+/// Runs `serve` for each connection to `listener`, one at a time, on a
+/// thread named `name`, until the handle stops it; `serve` is told whether
+/// it is the first connection (faults like `drop_after` act on that one).
+pub(crate) fn serve_connections(
+    name: &str,
+    url: String,
+    listener: std::net::TcpListener,
+    mut serve: impl FnMut(&mut std::net::TcpStream, &EmulatorStats, &AtomicBool, bool) + Send + 'static,
+) -> std::io::Result<EmulatorHandle> {
+    listener.set_nonblocking(true)?;
+    let stats = Arc::new(EmulatorStats::default());
+    let stop = Arc::new(AtomicBool::new(false));
+    let thread = {
+        let (stats, stop) = (Arc::clone(&stats), Arc::clone(&stop));
+        std::thread::Builder::new()
+            .name(name.into())
+            .spawn(move || {
+                while !stop.load(Ordering::Relaxed) {
+                    match listener.accept() {
+                        Ok((mut stream, _)) => {
+                            let first = stats.connections.fetch_add(1, Ordering::Relaxed) == 0;
+                            let _ = stream.set_nonblocking(false);
+                            let _ = stream.set_nodelay(true);
+                            serve(&mut stream, &stats, &stop, first);
+                        }
+                        Err(_) => std::thread::sleep(TICK),
+                    }
+                }
+            })?
+    };
+    Ok(EmulatorHandle::new(url, stats, stop, thread))
+}
+
 /// How long an emulator's reads block before it looks at its clock.
 pub(crate) const TICK: Duration = Duration::from_millis(2);
 

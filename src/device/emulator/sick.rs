@@ -6,10 +6,12 @@
 use std::io::{Read, Write};
 use std::net::{TcpListener, TcpStream};
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::Arc;
+
 use std::time::{Duration, Instant};
 
-use super::{EmulatorConfig, EmulatorHandle, EmulatorStats, Faults, GARBAGE, TICK};
+use super::{
+    serve_connections, EmulatorConfig, EmulatorHandle, EmulatorStats, Faults, GARBAGE, TICK,
+};
 use crate::device::cola::{
     self, ColaProtocol, Command, Deframer, DeviceIdent, LmdCounters, LmdScan, Reply, ScanConfig,
     Sector,
@@ -234,34 +236,18 @@ pub fn serve_tcp(
         ColaProtocol::B => "cola-b",
     };
     let url = format!("sick://{}?protocol={p}", listener.local_addr()?);
-    listener.set_nonblocking(true)?;
-    let stats = Arc::new(EmulatorStats::default());
-    let stop = Arc::new(AtomicBool::new(false));
-    let thread = {
-        let (stats, stop) = (Arc::clone(&stats), Arc::clone(&stop));
-        std::thread::Builder::new()
-            .name("emulated-lms".into())
-            .spawn(move || {
-                let mut lms = Lms {
-                    config,
-                    protocol,
-                    started: Instant::now(),
-                    telegrams: 0,
-                    scans: 0,
-                    frame: 0,
-                };
-                while !stop.load(Ordering::Relaxed) {
-                    match listener.accept() {
-                        Ok((mut stream, _)) => {
-                            let first = stats.connections.fetch_add(1, Ordering::Relaxed) == 0;
-                            let _ = stream.set_nonblocking(false);
-                            let _ = stream.set_nodelay(true);
-                            serve(&mut stream, &mut lms, &stats, &stop, first);
-                        }
-                        Err(_) => std::thread::sleep(TICK),
-                    }
-                }
-            })?
+    let mut lms = Lms {
+        config,
+        protocol,
+        started: Instant::now(),
+        telegrams: 0,
+        scans: 0,
+        frame: 0,
     };
-    Ok(EmulatorHandle::new(url, stats, stop, thread))
+    serve_connections(
+        "emulated-lms",
+        url,
+        listener,
+        move |stream, stats, stop, first| serve(stream, &mut lms, stats, stop, first),
+    )
 }
