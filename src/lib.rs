@@ -20,11 +20,13 @@ pub mod geometry;
 pub mod gui;
 pub mod io;
 pub mod pipeline;
+pub mod reconstruct;
 pub mod refine;
 pub mod scan;
 pub mod segment;
 pub mod sim;
 pub mod solve;
+pub mod trajectory;
 
 pub use error::{Error, Result};
 
