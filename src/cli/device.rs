@@ -208,7 +208,7 @@ pub fn run_record(args: RecordArgs) -> anyhow::Result<()> {
         std::thread::sleep(Duration::from_millis(100));
     };
     writeln!(err)?;
-    let statuses = rig.snapshot().status;
+    let statuses = rig.snapshot().status.clone();
     rig.stop();
     let recorded = outcome.map_err(anyhow::Error::msg)?;
     for status in statuses.iter().flatten() {

@@ -59,12 +59,6 @@ pub enum DeviceError {
     BadUrl(String),
 }
 
-impl From<DeviceError> for crate::Error {
-    fn from(e: DeviceError) -> Self {
-        crate::Error::InvalidInput(e.to_string())
-    }
-}
-
 /// Which protocol family a device speaks.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]

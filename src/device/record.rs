@@ -85,13 +85,6 @@ pub struct CaptureRecorder {
     started_unix_s: f64,
 }
 
-fn index(role: SensorRole) -> usize {
-    match role {
-        SensorRole::Positioning => 0,
-        SensorRole::Acquisition => 1,
-    }
-}
-
 impl CaptureRecorder {
     /// Creates `dir` (or uses it when empty of scans) and writes `recording.json`.
     pub fn create(
@@ -147,7 +140,7 @@ impl CaptureRecorder {
     /// Appends one frame of `role`; returns that lidar's count. Frames
     /// beyond `frames_wanted` are not written.
     pub fn append(&mut self, role: SensorRole, frame: &LiveFrame) -> Result<usize> {
-        let writer = &mut self.writers[index(role)];
+        let writer = &mut self.writers[role.index()];
         if writer.frames() < self.frames_wanted {
             writer.append(&frame.frame, frame.device_time_s, frame.device_counter)?;
         }

@@ -78,17 +78,10 @@ pub struct RigSnapshot {
 
 impl RigSnapshot {
     pub fn status(&self, role: SensorRole) -> Option<&LiveStatus> {
-        self.status[slot(role)].as_ref()
+        self.status[role.index()].as_ref()
     }
     pub fn view(&self, role: SensorRole) -> Option<&Arc<LiveView>> {
-        self.views[slot(role)].as_ref()
-    }
-}
-
-fn slot(role: SensorRole) -> usize {
-    match role {
-        SensorRole::Positioning => 0,
-        SensorRole::Acquisition => 1,
+        self.views[role.index()].as_ref()
     }
 }
 
@@ -99,9 +92,14 @@ enum RigCommand {
     CancelCapture,
 }
 
+/// How often the devices' status is copied into the published snapshot
+/// (capture progress rides along; new views are published as they come).
+const STATUS_PERIOD: Duration = Duration::from_millis(100);
+
 #[derive(Default)]
 struct Shared {
-    snapshot: RigSnapshot,
+    /// Replaced, never edited: a front end's copy is one `Arc` clone.
+    snapshot: Arc<RigSnapshot>,
     finished: Vec<Result<RecordedCapture, String>>,
 }
 
@@ -123,7 +121,7 @@ impl LiveRig {
             (SensorRole::Acquisition, &config.acquisition),
         ] {
             if let Some(url) = url {
-                devices[slot(role)] = Some(LiveDevice::start(url.clone(), role, config.options)?);
+                devices[role.index()] = Some(LiveDevice::start(url.clone(), role, config.options)?);
             }
         }
         let devices_configured = devices.iter().flatten().count();
@@ -146,10 +144,11 @@ impl LiveRig {
         })
     }
 
-    pub fn snapshot(&self) -> RigSnapshot {
+    /// The latest published state (status about every 0.1 s, views as segmented).
+    pub fn snapshot(&self) -> Arc<RigSnapshot> {
         self.shared
             .lock()
-            .map(|s| s.snapshot.clone())
+            .map(|s| Arc::clone(&s.snapshot))
             .unwrap_or_default()
     }
 
@@ -254,13 +253,12 @@ fn run(
     let mut newest: [Option<LiveFrame>; 2] = [None, None];
     let mut last_view: [Option<Instant>; 2] = [None, None];
     let view_period = (config.view_hz > 0.0).then(|| Duration::from_secs_f64(1.0 / config.view_hz));
-    let finish = |result: Result<RecordedCapture, String>| {
-        if let Ok(mut s) = shared.lock() {
-            s.snapshot.capture = None;
-            s.finished.push(result);
-        }
-    };
+    // What is published, kept here and copied out when it changes.
+    let mut current = RigSnapshot::default();
+    let mut last_status: Option<Instant> = None;
     while !stop.load(Ordering::Relaxed) {
+        let mut outcomes: Vec<Result<RecordedCapture, String>> = Vec::new();
+        let mut finish = |result| outcomes.push(result);
         while let Ok(command) = commands.try_recv() {
             match command {
                 RigCommand::Capture { dir, frames } => {
@@ -294,7 +292,7 @@ fn run(
         let mut any = false;
         let mut failed: Option<String> = None;
         for role in ROLES {
-            let Some(device) = &devices[slot(role)] else {
+            let Some(device) = &devices[role.index()] else {
                 continue;
             };
             while let Some(frame) = device.try_recv() {
@@ -305,20 +303,20 @@ fn run(
                         Ok(_) => {
                             c.counts = c.recorder.counts();
                             if c.counts != before {
-                                c.last_progress[slot(role)] = Instant::now();
+                                c.last_progress[role.index()] = Instant::now();
                             }
                         }
                         Err(e) => failed = Some(e.to_string()),
                     }
                 }
-                newest[slot(role)] = Some(frame);
+                newest[role.index()] = Some(frame);
             }
         }
         if let Some(c) = &capturing {
             let wanted = c.recorder.frames_wanted();
             let short = [c.counts.0 < wanted, c.counts.1 < wanted];
             if let Some(role) = ROLES.into_iter().find(|&r| {
-                short[slot(r)] && c.last_progress[slot(r)].elapsed() > config.capture_stall
+                short[r.index()] && c.last_progress[r.index()].elapsed() > config.capture_stall
             }) {
                 failed = Some(format!(
                     "capture stalled: the {role} lidar sent no frame for {:.0} s; {} holds the {} + {} frames recorded",
@@ -342,13 +340,21 @@ fn run(
                 }));
             }
         }
-        for done in extract_finished(&mut finishing) {
-            finish(done);
+        let (ended, running): (Vec<_>, Vec<_>) = std::mem::take(&mut finishing)
+            .into_iter()
+            .partition(|h| h.is_finished());
+        finishing = running;
+        for handle in ended {
+            finish(
+                handle
+                    .join()
+                    .unwrap_or_else(|_| Err("the capture could not be completed".into())),
+            );
         }
         let mut views: [Option<Arc<LiveView>>; 2] = [None, None];
         if let Some(period) = view_period {
             for role in ROLES {
-                let k = slot(role);
+                let k = role.index();
                 if last_view[k].is_some_and(|t| t.elapsed() < period) {
                     continue;
                 }
@@ -366,20 +372,38 @@ fn run(
                 }
             }
         }
-        if let Ok(mut s) = shared.lock() {
+        let capture_shown = capturing.is_some() || !finishing.is_empty();
+        let status_due = last_status.is_none_or(|t| t.elapsed() >= STATUS_PERIOD);
+        let changed = status_due
+            || views.iter().any(Option::is_some)
+            || capture_shown != current.capture.is_some()
+            || !outcomes.is_empty();
+        if status_due {
+            last_status = Some(Instant::now());
             for role in ROLES {
-                let k = slot(role);
-                s.snapshot.status[k] = devices[k].as_ref().map(LiveDevice::status);
-                if let Some(v) = views[k].take() {
-                    s.snapshot.views[k] = Some(v);
+                let k = role.index();
+                current.status[k] = devices[k].as_ref().map(LiveDevice::status);
+            }
+        }
+        if changed {
+            for (k, view) in views.into_iter().enumerate() {
+                if view.is_some() {
+                    current.views[k] = view;
                 }
             }
-            if let Some(c) = &capturing {
-                s.snapshot.capture = Some(CaptureProgress {
+            // While a finished capture is checked, its last progress stays shown.
+            current.capture = match &capturing {
+                Some(c) => Some(CaptureProgress {
                     dir: c.recorder.dir().to_path_buf(),
                     frames_wanted: c.recorder.frames_wanted(),
                     counts: c.counts,
-                });
+                }),
+                None if capture_shown => current.capture.take(),
+                None => None,
+            };
+            if let Ok(mut s) = shared.lock() {
+                s.snapshot = Arc::new(current.clone());
+                s.finished.extend(outcomes);
             }
         }
         if !any {
@@ -387,35 +411,14 @@ fn run(
         }
     }
     for handle in finishing {
-        if let Ok(done) = handle.join() {
-            finish(done);
+        if let (Ok(done), Ok(mut s)) = (handle.join(), shared.lock()) {
+            s.finished.push(done);
         }
     }
     // Joined here, off every front end's thread, so the ports are free once the rig has ended.
     for device in devices.into_iter().flatten() {
         device.stop();
     }
-}
-
-/// The results of the finishing threads that have ended.
-fn extract_finished(
-    finishing: &mut Vec<JoinHandle<Result<RecordedCapture, String>>>,
-) -> Vec<Result<RecordedCapture, String>> {
-    let mut done = Vec::new();
-    let mut k = 0;
-    while k < finishing.len() {
-        if finishing[k].is_finished() {
-            let handle = finishing.swap_remove(k);
-            done.push(
-                handle
-                    .join()
-                    .unwrap_or_else(|_| Err("the capture could not be completed".into())),
-            );
-        } else {
-            k += 1;
-        }
-    }
-    done
 }
 
 fn start_capture(
@@ -428,7 +431,7 @@ fn start_capture(
     }
     let mut lidars = Vec::with_capacity(2);
     for role in ROLES {
-        let device = devices[slot(role)]
+        let device = devices[role.index()]
             .as_ref()
             .ok_or_else(|| format!("no {role} lidar is connected"))?;
         let status = device.status();

@@ -148,10 +148,7 @@ pub fn predicted_range(
 
 /// Index of a lidar in `[positioning, acquisition]` arrays.
 pub fn sensor_index(sensor: SensorRole) -> usize {
-    match sensor {
-        SensorRole::Positioning => 0,
-        SensorRole::Acquisition => 1,
-    }
+    sensor.index()
 }
 
 /// `(measured − predicted − offset) / σ` for one observation; 0 when its

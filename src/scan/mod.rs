@@ -27,6 +27,14 @@ pub enum SensorRole {
 }
 
 impl SensorRole {
+    /// Index of the lidar in `[positioning, acquisition]` arrays.
+    pub fn index(self) -> usize {
+        match self {
+            SensorRole::Positioning => 0,
+            SensorRole::Acquisition => 1,
+        }
+    }
+
     pub fn name(self) -> &'static str {
         match self {
             SensorRole::Positioning => "positioning",

@@ -4,6 +4,7 @@
 //! threads; nothing here waits on a device.
 
 use std::path::PathBuf;
+use std::sync::Arc;
 
 use super::Model;
 use crate::device::rig::{LiveRig, RigConfig, RigSnapshot};
@@ -16,8 +17,8 @@ use crate::io::session::CaptureSource;
 pub struct LiveState {
     /// The URLs connected (positioning, acquisition); `None` per role when not asked for.
     pub connected: Option<(Option<String>, Option<String>)>,
-    /// The rig's latest snapshot (status, newest frames with segments, capture progress).
-    pub snapshot: RigSnapshot,
+    /// The rig's latest snapshot (status, newest frames with segments, capture progress), shared with the rig.
+    pub snapshot: Arc<RigSnapshot>,
     /// Serial ports found on this machine (for the Hokuyo list).
     pub serial_ports: Vec<String>,
     /// The last connection or capture error, in words.
@@ -84,7 +85,7 @@ impl Model {
                     Ok(rig) => {
                         self.live.rig = Some(rig);
                         live.connected = Some(names);
-                        live.snapshot = RigSnapshot::default();
+                        live.snapshot = Arc::default();
                     }
                     Err(e) => live.error = Some(format!("cannot start the device threads: {e}")),
                 }
@@ -92,7 +93,7 @@ impl Model {
             LiveCommand::Disconnect => {
                 self.live.rig = None;
                 live.connected = None;
-                live.snapshot = RigSnapshot::default();
+                live.snapshot = Arc::default();
             }
             LiveCommand::Capture { frames, dir } => match &self.live.rig {
                 Some(rig) => {

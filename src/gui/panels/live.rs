@@ -135,13 +135,6 @@ pub fn next_capture_dir(parent: &Path) -> PathBuf {
         .unwrap_or_else(|| parent.join("capture"))
 }
 
-fn role_index(role: SensorRole) -> usize {
-    match role {
-        SensorRole::Positioning => 0,
-        SensorRole::Acquisition => 1,
-    }
-}
-
 fn state_color(status: &LiveStatus, ui: &egui::Ui) -> Color32 {
     match status.state {
         LinkState::Streaming => Color32::from_rgb(60, 170, 80),
@@ -257,9 +250,9 @@ impl LivePanel {
                 Some(progress) => {
                     ui.add(
                         egui::ProgressBar::new(progress.fraction() as f32)
-                            .desired_width(220.0)
+                            .desired_width(330.0)
                             .text(format!(
-                                "{} / {} positioning, {} / {} acquisition",
+                                "positioning {}/{}, acquisition {}/{}",
                                 progress.counts.0,
                                 progress.frames_wanted,
                                 progress.counts.1,
@@ -301,7 +294,7 @@ fn form_ui(
     ports: &[String],
     out: &mut CommandSink,
 ) {
-    let id = role_index(role);
+    let id = role.index();
     let l = ui.label("Device");
     egui::ComboBox::from_id_salt(("live_kind", id))
         .selected_text(form.choice.words())
@@ -403,7 +396,7 @@ fn live_plot(ui: &mut egui::Ui, cx: &ViewContext, role: SensorRole, [width, heig
         view.segments.len()
     ));
     let reach = view.points.iter().map(|p| p.range_m).fold(1.0, f64::max) * 1.05;
-    Plot::new(("live_plot", role_index(role)))
+    Plot::new(("live_plot", role.index()))
         .data_aspect(1.0)
         .width(width)
         .height(height)
