@@ -23,6 +23,7 @@ fn lms_frame() -> ScanFrame {
         angle_increment_rad: 0.5f64.to_radians(),
         range_min_m: 0.05,
         range_max_m: 20.0,
+        time_increment_s: None,
         ranges_m: (0..541)
             .map(|i| {
                 if i % 37 == 0 {

@@ -115,6 +115,8 @@ impl LaserScanMsg {
             intensities: (!self.intensities.is_empty()
                 && self.intensities.len() == self.ranges.len())
             .then(|| self.intensities.iter().map(|&v| f64::from(v)).collect()),
+            time_increment_s: Some(f64::from(self.time_increment))
+                .filter(|dt| dt.is_finite() && *dt != 0.0),
         };
         frame.normalise();
         frame
@@ -136,7 +138,7 @@ impl LaserScanMsg {
             angle_min: frame.angle_min_rad as f32,
             angle_max: frame.bearing_rad(n.saturating_sub(1)) as f32,
             angle_increment: frame.angle_increment_rad as f32,
-            time_increment: 0.0,
+            time_increment: frame.time_increment_s.map_or(0.0, |dt| dt as f32),
             scan_time: 0.0,
             range_min: frame.range_min_m as f32,
             range_max: f32_or_inf(frame.range_max_m),

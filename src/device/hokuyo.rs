@@ -103,6 +103,10 @@ impl UrgParams {
                 })
                 .collect(),
             intensities: None,
+            // One step of `ares` per turn at `scan_rpm`.
+            time_increment_s: (self.scan_rpm > 0).then(|| {
+                f64::from(cluster) * 60.0 / f64::from(self.scan_rpm) / f64::from(self.ares)
+            }),
         }
     }
 }

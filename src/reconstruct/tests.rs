@@ -71,6 +71,7 @@ fn scans(truth: &Isometry3<f64>, sigma_m: f64) -> Vec<ScanFrame> {
                 range_max_m: 5.6,
                 ranges_m,
                 intensities: None,
+                time_increment_s: None,
             }
         })
         .collect()

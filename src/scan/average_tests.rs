@@ -18,6 +18,7 @@ fn frame_at(angle_min_rad: f64, step_rad: f64, ranges: Vec<f64>) -> ScanFrame {
         range_max_m: 30.0,
         ranges_m: ranges,
         intensities: None,
+        time_increment_s: None,
     }
 }
 

@@ -191,6 +191,7 @@ fn parse_frame(fields: &[&str], n: usize) -> std::result::Result<ScanFrame, Stri
         range_max_m,
         ranges_m,
         intensities: None,
+        time_increment_s: None,
     })
 }
 

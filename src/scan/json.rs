@@ -36,6 +36,10 @@ pub(crate) struct FrameFile {
     ranges: Vec<Option<f64>>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     intensities: Option<Vec<Option<f64>>>,
+    /// Seconds between neighbouring beams in index order (ROS
+    /// `time_increment`); negative when the last beam was measured first.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    time_increment: Option<f64>,
 }
 
 impl FrameFile {
@@ -68,6 +72,7 @@ impl FrameFile {
             intensities: f
                 .intensities
                 .map(|v| v.into_iter().map(|i| i.unwrap_or(f64::NAN)).collect()),
+            time_increment_s: f.time_increment.filter(|dt| dt.is_finite()),
         })
     }
 
@@ -85,6 +90,7 @@ impl FrameFile {
                 .intensities
                 .as_ref()
                 .map(|v| v.iter().map(|&i| finite(i)).collect()),
+            time_increment: f.time_increment_s.and_then(finite),
         }
     }
 }

@@ -167,6 +167,7 @@ mod tests {
             range_max_m: 10.0,
             ranges_m: vec![1.0, f64::NAN, 2.0, 3.0, 4.0],
             intensities: None,
+            time_increment_s: None,
         }
     }
 

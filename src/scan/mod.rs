@@ -61,6 +61,11 @@ pub struct ScanFrame {
     /// Ranges (m); `f64::NAN` where the file had no return (null, 0, non-finite).
     pub ranges_m: Vec<f64>,
     pub intensities: Option<Vec<f64>>,
+    /// Time between neighbouring beams (s), as the driver reported it (ROS
+    /// `time_increment`): beam `i` was measured `beam_time_offset_s(i)` after
+    /// `stamp_s`. Negative once `normalise` reversed a clockwise driver's
+    /// beams. `None` when the source did not say.
+    pub time_increment_s: Option<f64>,
 }
 
 impl ScanFrame {
@@ -73,6 +78,19 @@ impl ScanFrame {
     pub fn valid_range_m(&self, i: usize) -> Option<f64> {
         let r = *self.ranges_m.get(i)?;
         (r.is_finite() && r > 0.0 && r >= self.range_min_m && r <= self.range_max_m).then_some(r)
+    }
+
+    /// When beam `i` was measured, after `stamp_s` (s); 0 without a
+    /// `time_increment_s`. The stamp is the first beam measured (ROS), which
+    /// after `normalise` of a clockwise driver is the last index.
+    pub fn beam_time_offset_s(&self, i: usize) -> f64 {
+        match self.time_increment_s {
+            Some(dt) if dt.is_finite() && dt >= 0.0 => i as f64 * dt,
+            Some(dt) if dt.is_finite() => {
+                (i as f64 - self.ranges_m.len().saturating_sub(1) as f64) * dt
+            }
+            _ => 0.0,
+        }
     }
 
     /// Number of valid returns.
@@ -97,6 +115,9 @@ impl ScanFrame {
         self.angle_min_rad += (n - 1) as f64 * self.angle_increment_rad;
         self.angle_increment_rad = -self.angle_increment_rad;
         self.ranges_m.reverse();
+        if let Some(dt) = &mut self.time_increment_s {
+            *dt = -dt.abs();
+        }
         if let Some(intensities) = &mut self.intensities {
             intensities.reverse();
         }
@@ -226,6 +247,7 @@ mod tests {
             range_max_m: f64::INFINITY,
             intensities: Some(ranges.iter().map(|r| r * 100.0).collect()),
             ranges_m: ranges,
+            time_increment_s: None,
         }
     }
 
@@ -258,6 +280,21 @@ mod tests {
         .normalised();
         assert!(scan.validate().is_ok());
         assert!(scan.frames.iter().all(|f| f.angle_increment_rad > 0.0));
+    }
+
+    #[test]
+    fn each_beam_keeps_its_measurement_time_through_normalising() {
+        let mut cw = frame(0.2, -0.1, vec![2.0, 2.1, 2.2, 2.3]);
+        cw.time_increment_s = Some(0.001);
+        let before: Vec<f64> = (0..4).map(|i| cw.beam_time_offset_s(i)).collect();
+        assert_eq!(before, vec![0.0, 0.001, 0.002, 0.003]);
+        let mut ccw = cw.clone();
+        ccw.normalise();
+        for i in 0..4 {
+            // Beam i of the clockwise frame is beam 3 - i now, measured at the same time.
+            assert!((ccw.beam_time_offset_s(3 - i) - before[i]).abs() < 1e-15);
+        }
+        assert_eq!(frame(0.0, 0.1, vec![1.0; 3]).beam_time_offset_s(2), 0.0);
     }
 
     #[test]

@@ -27,6 +27,7 @@ fn capture(frames: usize, seed: u64, motion: impl Fn(usize, usize) -> f64) -> Sc
                     })
                     .collect(),
                 intensities: None,
+                time_increment_s: None,
             })
             .collect(),
     }

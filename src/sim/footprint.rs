@@ -288,6 +288,7 @@ pub fn frames_of<R: rand::Rng + ?Sized>(
                 .map(|b| measure_beam(model, b, realism, index, noise, rng))
                 .collect(),
             intensities: None,
+            time_increment_s: None,
         })
         .collect();
     Scan {

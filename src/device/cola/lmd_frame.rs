@@ -117,6 +117,9 @@ impl LmdScan {
             range_max_m,
             ranges_m,
             intensities,
+            // The mirror turns once per scan: a step takes step / 2π of a period.
+            time_increment_s: (self.scan_frequency_hz > 0.0)
+                .then(|| dist.step_rad().abs() / (std::f64::consts::TAU * self.scan_frequency_hz)),
         };
         frame.normalise();
         Ok(frame)

@@ -245,6 +245,7 @@ fn from_frame_is_the_inverse_of_to_frame() {
             })
             .collect(),
         intensities: Some((0..541).map(|i| f64::from(i % 300)).collect()),
+        time_increment_s: None,
     };
     let counters = LmdCounters {
         serial_number: 42,

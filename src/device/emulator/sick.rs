@@ -47,6 +47,7 @@ impl Lms {
                 range_max_m: 20.0,
                 ranges_m: vec![f64::NAN; 541],
                 intensities: None,
+                time_increment_s: None,
             });
         self.frame += 1;
         self.telegrams = self.telegrams.wrapping_add(1);
