@@ -7,6 +7,7 @@ mod device;
 mod export;
 #[cfg(feature = "gui")]
 mod gui;
+mod reconstruct;
 mod simulate;
 mod solve;
 mod summary;
@@ -42,6 +43,9 @@ pub enum Command {
     Probe(device::ProbeArgs),
     /// Emulate a SICK LMS111 (TCP, CoLa-A/B) and a Hokuyo URG-04LX (pseudo-terminal) replaying a capture.
     Emulate(device::EmulateArgs),
+    /// Place a drive's acquisition scans by a trajectory with the rough and the
+    /// calibrated extrinsic; print how crisp each cloud is; write it as PLY/PCD.
+    Reconstruct(reconstruct::ReconstructArgs),
     /// Open the desktop GUI (the default without a subcommand).
     #[cfg(feature = "gui")]
     Gui(gui::GuiArgs),
@@ -54,6 +58,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Some(Command::Topics(args)) => bag::run_topics(args),
         Some(Command::Import(args)) => bag::run_import(args),
         Some(Command::Export(args)) => export::run(args),
+        Some(Command::Reconstruct(args)) => reconstruct::run(args),
         Some(Command::Record(args)) => device::run_record(args),
         Some(Command::Probe(args)) => device::run_probe(args),
         Some(Command::Emulate(args)) => device::run_emulate(args),

@@ -306,6 +306,7 @@ impl CalibApp {
             UiCommand::CancelQuit => self.panels.quit.open = false,
             UiCommand::ShowBagWindow => self.panels.bag.open = true,
             UiCommand::ShowLiveWindow => self.panels.live.open = true,
+            UiCommand::ShowDriveWindow => self.panels.drive.open = true,
         }
     }
 

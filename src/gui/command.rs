@@ -36,6 +36,34 @@ pub enum DialogPurpose {
     ExportAs,
     /// The parent of new live capture directories.
     LiveOutDir,
+    /// The drive window's files.
+    DriveAcquisition,
+    DrivePositioning,
+    DriveTrajectory,
+    DriveCalibration,
+    /// Where the drive's calibrated cloud is exported.
+    DriveCloud,
+}
+
+/// A change to the drive check (reconstruction on the move).
+#[derive(Debug, Clone, PartialEq)]
+pub enum DriveCommand {
+    /// Load the drive's files and reconstruct it with the rough and the calibrated extrinsic.
+    Run {
+        files: crate::reconstruct::files::DriveFiles,
+        settings: crate::reconstruct::drive::DriveSettings,
+    },
+    /// Cut the section again, `distance_m` along the trajectory.
+    Cut {
+        distance_m: f64,
+        half_width_m: f64,
+    },
+    /// Write candidate `index`'s cloud (0 rough, 1 calibrated) as PLY or PCD.
+    ExportCloud {
+        index: usize,
+        path: PathBuf,
+    },
+    Cancel,
 }
 
 /// A change to the open ROS bag.
@@ -144,6 +172,8 @@ pub enum ModelCommand {
     Bag(BagCommand),
     /// Something about the live lidars.
     Live(LiveCommand),
+    /// Something about the drive check.
+    Drive(DriveCommand),
 }
 
 /// A change to what the window shows.
@@ -161,6 +191,8 @@ pub enum UiCommand {
     ShowBagWindow,
     /// Show the live lidars window.
     ShowLiveWindow,
+    /// Show the drive check window.
+    ShowDriveWindow,
     /// The operator confirmed quitting with an unexported result.
     QuitAnyway,
     CancelQuit,

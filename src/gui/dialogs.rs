@@ -40,5 +40,23 @@ pub fn pick(purpose: DialogPurpose) -> Option<PathBuf> {
             .pick_folder(),
         DialogPurpose::BagOutDir => d.set_title("Where the imported captures go").pick_folder(),
         DialogPurpose::LiveOutDir => d.set_title("Where new live captures go").pick_folder(),
+        DialogPurpose::DriveAcquisition => scans(d.set_title("The drive's acquisition scans"))
+            .add_filter("JSON lines", &["jsonl"])
+            .pick_file(),
+        DialogPurpose::DrivePositioning => scans(d.set_title("The drive's positioning scans"))
+            .add_filter("JSON lines", &["jsonl"])
+            .pick_file(),
+        DialogPurpose::DriveTrajectory => d
+            .set_title("The positioning lidar's trajectory (TUM)")
+            .add_filter("TUM trajectory", &["tum", "txt"])
+            .pick_file(),
+        DialogPurpose::DriveCalibration => {
+            json(d.set_title("The calibration's result file")).pick_file()
+        }
+        DialogPurpose::DriveCloud => d
+            .set_title("Export the calibrated cloud")
+            .add_filter("Point cloud", &["ply", "pcd"])
+            .set_file_name("cloud.ply")
+            .save_file(),
     }
 }

@@ -27,6 +27,10 @@ pub use panels::{
 pub use panels::{
     next_capture_dir, CAPTURE_LABEL, CONNECT_LABEL, DISCONNECT_LABEL, LIVE_WINDOW_TITLE,
 };
+pub use panels::{
+    DrivePanel, DriveView, CUT_LABEL, DRIVE_BUTTON_LABEL, DRIVE_WINDOW_TITLE, EXPORT_CLOUD_LABEL,
+    RECONSTRUCT_LABEL,
+};
 pub use widgets::TOTAL_SIGMA_LABEL;
 
 /// Opens the GUI window and runs until it is closed.

@@ -1,36 +1,27 @@
 //! How crisp a reconstruction is, as the mapping literature measures it:
-//! the thickness of a plane (RMS distance of its points to the fitted
-//! plane, the square root of the smallest eigenvalue of their covariance)
-//! and the mean plane variance (the mean smallest eigenvalue of the local
-//! covariances, as in the MOM / mean-map-entropy metrics). Both read only
-//! the voxels' moments.
+//! the mean plane variance (the mean smallest eigenvalue of the local
+//! covariances, as in the MOM / mean-map-entropy metrics) over the quality
+//! voxels that hold a patch of surface, and the thickness of fitted planes
+//! (RMS distance of the points to the plane, the square root of the
+//! smallest eigenvalue). Both read only the voxels' moments.
 
-use nalgebra::{Matrix3, SymmetricEigen, Unit, Vector3};
+use nalgebra::Unit;
 
 use super::{Reconstruction, VoxelMoments};
 use crate::geometry::Plane;
 
-/// The smallest eigenvalue of a covariance (m²) and its eigenvector.
-fn smallest(cov: &Matrix3<f64>) -> (f64, Vector3<f64>) {
-    let eig = SymmetricEigen::new(*cov);
-    let k = (0..3)
-        .min_by(|&a, &b| eig.eigenvalues[a].total_cmp(&eig.eigenvalues[b]))
-        .unwrap_or(0);
-    (
-        eig.eigenvalues[k].max(0.0),
-        eig.eigenvectors.column(k).into_owned(),
-    )
-}
+/// Fewest points a quality voxel needs to count.
+pub const MIN_VOXEL_POINTS: u64 = 10;
+
+/// A voxel counts when its points spread this fraction of its width (1σ)
+/// in both in-plane directions (a uniform patch spreads 0.29 of it).
+pub const PATCH_EXTENT: f64 = 0.15;
 
 /// A plane fitted to the points behind `moments`, and their RMS distance to it (m).
 pub fn plane_fit(moments: &VoxelMoments) -> Option<(Plane, f64)> {
-    if moments.n < 3 {
-        return None;
-    }
-    let cov = moments.covariance()?;
-    let (lambda, normal) = smallest(&cov);
-    let plane = Plane::through(Unit::new_normalize(normal), &moments.mean()?);
-    Some((plane, lambda.sqrt()))
+    let spread = moments.spread()?;
+    let plane = Plane::through(Unit::new_normalize(spread.normal), &moments.mean()?);
+    Some((plane, spread.thickness_m()))
 }
 
 /// The local crispness of a reconstruction.
@@ -43,19 +34,32 @@ pub struct Crispness {
     /// The median voxel's thickness (m): edges and corners, where two
     /// surfaces share a voxel, do not move it.
     pub median_thickness_m: f64,
-    /// Voxels that had enough points to count.
+    /// The squared distance of a point to its voxel's plane, averaged over
+    /// points (m²): the cost whose curvature the sweeps read.
+    pub residual_per_point_m2: f64,
+    /// Voxels that counted, and the points in them.
     pub voxels: usize,
+    pub points: u64,
 }
 
-/// The mean plane variance over voxels with at least `min_points` points
-/// (`None` when no voxel has that many).
+/// The crispness over the quality voxels with at least `min_points` points
+/// that hold a patch of surface (`None` when none does).
 pub fn crispness(reconstruction: &Reconstruction, min_points: u64) -> Option<Crispness> {
-    let mut lambdas: Vec<f64> = reconstruction
-        .voxels()
-        .filter(|(_, m)| m.n >= min_points.max(3))
-        .filter_map(|(_, m)| m.covariance())
-        .map(|c| smallest(&c).0)
-        .collect();
+    let extent = PATCH_EXTENT * reconstruction.settings().voxel_m;
+    let mut lambdas = Vec::new();
+    let (mut weighted, mut points) = (0.0, 0u64);
+    for (_, m) in reconstruction.voxels() {
+        if m.n < min_points.max(3) {
+            continue;
+        }
+        let Some(spread) = m.spread().filter(|s| s.is_patch(extent)) else {
+            continue;
+        };
+        let l = spread.lambda_m2[0];
+        lambdas.push(l);
+        weighted += l * m.n as f64;
+        points += m.n;
+    }
     if lambdas.is_empty() {
         return None;
     }
@@ -66,6 +70,8 @@ pub fn crispness(reconstruction: &Reconstruction, min_points: u64) -> Option<Cri
         mean_plane_variance_m2: mean,
         mean_thickness_m: mean.sqrt(),
         median_thickness_m: median.sqrt(),
+        residual_per_point_m2: weighted / points as f64,
         voxels: lambdas.len(),
+        points,
     })
 }

@@ -7,7 +7,7 @@ use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use super::quality::{crispness, plane_fit};
-use super::Reconstruction;
+use super::{ReconstructSettings, Reconstruction};
 use crate::geometry::Pose;
 use crate::scan::ScanFrame;
 use crate::trajectory::Trajectory;
@@ -77,11 +77,18 @@ fn scans(truth: &Isometry3<f64>, sigma_m: f64) -> Vec<ScanFrame> {
         .collect()
 }
 
+fn settings() -> ReconstructSettings {
+    ReconstructSettings {
+        voxel_m: 0.1,
+        ..ReconstructSettings::default()
+    }
+}
+
 fn reconstruct(frames: &[ScanFrame], extrinsic: &Isometry3<f64>) -> Reconstruction {
     let trajectory = drive();
-    let mut r = Reconstruction::new(0.1);
+    let mut r = Reconstruction::new(settings());
     for f in frames {
-        assert!(r.add_scan(f, &trajectory, extrinsic, 0.0));
+        assert!(r.add_scan(f, &trajectory, extrinsic));
     }
     r
 }
@@ -131,8 +138,8 @@ fn the_floor_is_found_where_it_is_and_scans_outside_the_trajectory_are_counted()
     assert!(plane.signed_distance_m(&Point3::origin()).abs() < 1e-6);
     let mut late = frames[0].clone();
     late.stamp_s = Some(99.0);
-    let mut r = Reconstruction::new(0.1);
-    assert!(!r.add_scan(&late, &drive(), &truth, 0.0));
+    let mut r = Reconstruction::new(settings());
+    assert!(!r.add_scan(&late, &drive(), &truth));
     assert_eq!((r.scans_placed, r.scans_outside, r.points), (0, 1, 0));
-    assert!(r.centroids().is_empty());
+    assert!(r.cloud().is_empty());
 }

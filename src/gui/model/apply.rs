@@ -26,6 +26,7 @@ impl Model {
             }
             ModelCommand::Bag(command) => self.apply_bag(command),
             ModelCommand::Live(command) => self.apply_live(command),
+            ModelCommand::Drive(command) => self.apply_drive(command),
             ModelCommand::RemoveCapture(id) => {
                 s.captures.retain(|c| c.id != id);
                 if s.selected == Some(id) {

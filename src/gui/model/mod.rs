@@ -7,6 +7,7 @@ mod apply;
 mod bag;
 mod bag_state;
 mod capture;
+mod drive;
 mod export;
 mod joint;
 mod joint_state;
@@ -28,6 +29,7 @@ pub use capture::{
     Analysis, AnalysisKey, AssignmentOrigin, CaptureEntry, CaptureStatus, Job, LoadState, SolveKey,
     SolveOutcome,
 };
+pub use drive::{DriveJobKind, DriveState};
 pub use joint_state::{Joint, JointKey, LeftOut};
 pub use live::LiveState;
 pub use reply::{BagReply, ModelReply};
@@ -94,6 +96,8 @@ pub struct AppState {
     pub export_frames: crate::export::Frames,
     /// The live lidars (connection, newest frames, capture progress).
     pub live: LiveState,
+    /// The drive check (reconstruction on the move, before and after).
+    pub drive: DriveState,
 }
 
 impl Default for AppState {
@@ -119,6 +123,7 @@ impl Default for AppState {
             export_frames: crate::export::Frames::default(),
             last_exports: Vec::new(),
             live: LiveState::default(),
+            drive: DriveState::default(),
         }
     }
 }

@@ -18,6 +18,7 @@ impl Model {
         let s = &mut self.state;
         match reply {
             ModelReply::Bag { generation, reply } => self.handle_bag(generation, reply),
+            ModelReply::Drive { generation, reply } => self.handle_drive(generation, reply),
             ModelReply::Progress { id, text } => {
                 if let Some(c) = s.capture_mut(id) {
                     if matches!(c.load, LoadState::Loading(_)) {

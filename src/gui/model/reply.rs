@@ -81,6 +81,11 @@ pub enum ModelReply {
         generation: u64,
         reply: BagReply,
     },
+    /// A drive job's progress or outcome (`generation`: the drive job it answers).
+    Drive {
+        generation: u64,
+        reply: DriveReply,
+    },
     /// A job failed without a reply of its own kind.
     Failed {
         error: String,
@@ -98,6 +103,20 @@ pub enum BagReply {
         result: Result<Arc<crate::bag::import::Timeline>, String>,
     },
     Imported(Result<Vec<crate::bag::import::ImportedWindow>, String>),
+    /// The job panicked or could not start.
+    Failed(String),
+}
+
+/// What a drive job sends.
+#[derive(Debug)]
+pub enum DriveReply {
+    /// The stage in words and its fraction done.
+    Progress(String, f64),
+    Done(Result<Arc<crate::reconstruct::files::DriveOutcome>, String>),
+    /// New sections, one per candidate.
+    Cut(Vec<Option<crate::reconstruct::drive::SectionReport>>),
+    /// A cloud was written (the path), or not.
+    Exported(Result<String, String>),
     /// The job panicked or could not start.
     Failed(String),
 }

@@ -1,6 +1,9 @@
 //! Opening captures (typed path, dialog, recent list, scan-file pairs) and
 //! the list of open captures with their status.
 
+/// The button that opens the drive check.
+pub const DRIVE_BUTTON_LABEL: &str = "Check on a drive…";
+
 use std::path::PathBuf;
 
 use egui::{Color32, RichText};
@@ -70,6 +73,13 @@ impl CapturesPanel {
             .clicked()
         {
             out.push(UiCommand::ShowLiveWindow);
+        }
+        if ui
+            .button(DRIVE_BUTTON_LABEL)
+            .on_hover_text("Reconstruct a drive in 3D with the rough and the calibrated extrinsic: how crisp, a section's width, the clock offset")
+            .clicked()
+        {
+            out.push(UiCommand::ShowDriveWindow);
         }
         self.pair_ui(ui, out);
         if !cx.recent.is_empty() {

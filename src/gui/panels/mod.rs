@@ -9,6 +9,7 @@ mod assignment;
 mod bag;
 mod captures;
 mod context;
+mod drive;
 mod export;
 mod joint;
 mod judge;
@@ -26,7 +27,11 @@ use std::path::PathBuf;
 
 pub use assignment::PLAUSIBLE_TEXT;
 pub use bag::{default_out_dir, BAG_WINDOW_TITLE, IMPORT_LABEL};
+pub use captures::DRIVE_BUTTON_LABEL;
 pub use context::ViewContext;
+pub use drive::{
+    DrivePanel, DriveView, CUT_LABEL, DRIVE_WINDOW_TITLE, EXPORT_CLOUD_LABEL, RECONSTRUCT_LABEL,
+};
 pub use export::{EXPORT_AS_LABEL, REPORT_LABEL};
 pub use judge::JudgeMode;
 pub use live::{
@@ -65,6 +70,7 @@ pub struct Panels {
     pub judge: judge::JudgePanel,
     pub bag: bag::BagPanel,
     pub live: live::LivePanel,
+    pub drive: drive::DrivePanel,
     pub export: export::ExportPanel,
 }
 
@@ -86,6 +92,7 @@ impl Default for Panels {
             judge: judge::JudgePanel::default(),
             bag: bag::BagPanel::default(),
             live: live::LivePanel::default(),
+            drive: drive::DrivePanel::default(),
             export: export::ExportPanel::default(),
         }
     }
@@ -147,6 +154,7 @@ impl Panels {
         });
         self.bag.ui(ui.ctx(), cx, out);
         self.live.ui(ui.ctx(), cx, out);
+        self.drive.ui(ui.ctx(), cx, out);
         self.quit.ui(ui.ctx(), cx, &self.result.export_path, out);
     }
 
@@ -198,6 +206,26 @@ impl Panels {
                     format: self.export.format,
                     path,
                 })
+            }
+            DialogPurpose::DriveAcquisition => {
+                self.drive.acquisition = text;
+                None
+            }
+            DialogPurpose::DrivePositioning => {
+                self.drive.positioning = text;
+                None
+            }
+            DialogPurpose::DriveTrajectory => {
+                self.drive.trajectory = text;
+                None
+            }
+            DialogPurpose::DriveCalibration => {
+                self.drive.calibration = text;
+                None
+            }
+            DialogPurpose::DriveCloud => {
+                self.drive.cloud_path = text;
+                None
             }
             DialogPurpose::LiveOutDir => {
                 self.live.out_parent = text;
