@@ -37,8 +37,11 @@ pub const ROS1_DEFINITION: &str = "Header header\nfloat32 angle_min\nfloat32 ang
 
 /// The `ros2msg` schema text of `sensor_msgs/msg/LaserScan`, as rosbag2 writes it.
 pub fn ros2_schema() -> &'static str {
-    "std_msgs/Header header\nfloat32 angle_min\nfloat32 angle_max\nfloat32 angle_increment\nfloat32 time_increment\nfloat32 scan_time\nfloat32 range_min\nfloat32 range_max\nfloat32[] ranges\nfloat32[] intensities\n\n================================================================================\nMSG: std_msgs/Header\nbuiltin_interfaces/Time stamp\nstring frame_id\n\n================================================================================\nMSG: builtin_interfaces/Time\nint32 sec\nuint32 nanosec\n"
+    ROS2_SCHEMA
 }
+
+/// The `ros2msg` schema text of `sensor_msgs/msg/LaserScan` (see [`ros2_schema`]).
+pub const ROS2_SCHEMA: &str = "std_msgs/Header header\nfloat32 angle_min\nfloat32 angle_max\nfloat32 angle_increment\nfloat32 time_increment\nfloat32 scan_time\nfloat32 range_min\nfloat32 range_max\nfloat32[] ranges\nfloat32[] intensities\n\n================================================================================\nMSG: std_msgs/Header\nbuiltin_interfaces/Time stamp\nstring frame_id\n\n================================================================================\nMSG: builtin_interfaces/Time\nint32 sec\nuint32 nanosec\n";
 
 impl LaserScanMsg {
     /// The seven `float32` fields in wire order (see [`FLOAT_NAMES`]).

@@ -6,11 +6,14 @@
 //! visitor with each message of the topics asked for, one chunk (or row) in
 //! memory at a time, so a 2 GB bag needs megabytes, not gigabytes.
 
-mod control;
+pub(crate) mod control;
 pub mod import;
 pub mod laserscan;
 pub mod mcap_bag;
 pub mod open;
+pub mod pose_defs;
+pub mod pose_msgs;
+mod pose_wire;
 pub mod ros1;
 pub mod sqlite_bag;
 pub mod still;

@@ -1,7 +1,9 @@
-//! Writing LaserScan bags in every storage this crate reads: for the tests,
-//! the benchmarks and the simulator (a simulated rig can be written as the
-//! bag a real one would record). Streams like the readers: memory stays at
-//! one chunk (MCAP, ROS 1) or one transaction batch (SQLite).
+//! Writing bags in every storage this crate reads: for the tests, the
+//! benchmarks and the simulator (a simulated rig can be written as the bag a
+//! real one would record). LaserScan topics by default, any other message
+//! type declared by its [`MessageType`] (the pose messages' are in
+//! `pose_defs.rs`). Streams like the readers: memory stays at one chunk
+//! (MCAP, ROS 1) or one transaction batch (SQLite).
 
 use std::collections::BTreeMap;
 use std::io::BufWriter;
@@ -11,6 +13,26 @@ use super::laserscan::{self, LaserScanMsg};
 use super::ros1::{Ros1Compression, Ros1Writer};
 use super::Encoding;
 use crate::{Error, Result};
+
+/// How a message type is declared in a bag: its ROS 1 name, md5sum and
+/// message definition, its ROS 2 name and `ros2msg` schema text.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct MessageType {
+    pub ros1_name: &'static str,
+    pub ros1_md5: &'static str,
+    pub ros1_definition: &'static str,
+    pub ros2_name: &'static str,
+    pub ros2_schema: &'static str,
+}
+
+/// `sensor_msgs/LaserScan`.
+pub const LASER_SCAN: MessageType = MessageType {
+    ros1_name: "sensor_msgs/LaserScan",
+    ros1_md5: laserscan::ROS1_MD5,
+    ros1_definition: laserscan::ROS1_DEFINITION,
+    ros2_name: "sensor_msgs/msg/LaserScan",
+    ros2_schema: laserscan::ROS2_SCHEMA,
+};
 
 /// Chunk compression of an MCAP file.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -55,7 +77,8 @@ impl BagKind {
 enum Sink {
     Mcap {
         writer: Box<mcap::Writer<BufWriter<std::fs::File>>>,
-        schema: u16,
+        /// Schema ids by ROS 2 type name, added as topics declare them.
+        schemas: BTreeMap<&'static str, u16>,
     },
     Sqlite {
         conn: rusqlite::Connection,
@@ -90,22 +113,15 @@ impl ScanBagWriter {
         let sink = match kind {
             BagKind::Mcap(compression) => {
                 let file = std::fs::File::create(path).map_err(|e| Error::io(path, e))?;
-                let mut writer = mcap::WriteOptions::new()
+                let writer = mcap::WriteOptions::new()
                     .profile("ros2")
                     .compression(compression.to_mcap())
                     .chunk_size(Some(1 << 20))
                     .create(BufWriter::new(file))
                     .map_err(|e| mcap_err(path, e))?;
-                let schema = writer
-                    .add_schema(
-                        "sensor_msgs/msg/LaserScan",
-                        "ros2msg",
-                        laserscan::ros2_schema().as_bytes(),
-                    )
-                    .map_err(|e| mcap_err(path, e))?;
                 Sink::Mcap {
                     writer: Box::new(writer),
-                    schema,
+                    schemas: BTreeMap::new(),
                 }
             }
             BagKind::Sqlite => {
@@ -143,28 +159,43 @@ impl ScanBagWriter {
 
     /// Declares a LaserScan topic; returns its handle for [`Self::write_scan`].
     pub fn add_topic(&mut self, topic: &str) -> Result<usize> {
+        self.add_typed_topic(topic, &LASER_SCAN)
+    }
+
+    /// Declares a topic of message type `ty`; returns its handle for
+    /// [`Self::write_raw`].
+    pub fn add_typed_topic(&mut self, topic: &str, ty: &MessageType) -> Result<usize> {
         let path = self.path.clone();
         let id = match &mut self.sink {
-            Sink::Mcap { writer, schema } => u32::from(
-                writer
-                    .add_channel(*schema, topic, "cdr", &BTreeMap::new())
-                    .map_err(|e| mcap_err(&path, e))?,
-            ),
+            Sink::Mcap { writer, schemas } => {
+                let schema = match schemas.get(ty.ros2_name) {
+                    Some(&id) => id,
+                    None => {
+                        let id = writer
+                            .add_schema(ty.ros2_name, "ros2msg", ty.ros2_schema.as_bytes())
+                            .map_err(|e| mcap_err(&path, e))?;
+                        schemas.insert(ty.ros2_name, id);
+                        id
+                    }
+                };
+                u32::from(
+                    writer
+                        .add_channel(schema, topic, "cdr", &BTreeMap::new())
+                        .map_err(|e| mcap_err(&path, e))?,
+                )
+            }
             Sink::Sqlite { conn, .. } => {
                 let id = self.topics.len() as u32 + 1;
                 conn.execute(
-                    "INSERT INTO topics (id, name, type, serialization_format, offered_qos_profiles) VALUES (?1, ?2, 'sensor_msgs/msg/LaserScan', 'cdr', '')",
-                    rusqlite::params![id, topic],
+                    "INSERT INTO topics (id, name, type, serialization_format, offered_qos_profiles) VALUES (?1, ?2, ?3, 'cdr', '')",
+                    rusqlite::params![id, topic, ty.ros2_name],
                 )
                 .map_err(|e| db_err(&path, e))?;
                 id
             }
-            Sink::Ros1(writer) => writer.add_connection(
-                topic,
-                "sensor_msgs/LaserScan",
-                laserscan::ROS1_MD5,
-                laserscan::ROS1_DEFINITION,
-            ),
+            Sink::Ros1(writer) => {
+                writer.add_connection(topic, ty.ros1_name, ty.ros1_md5, ty.ros1_definition)
+            }
         };
         self.topics.push((topic.to_string(), id));
         self.counts.insert(topic.to_string(), 0);
