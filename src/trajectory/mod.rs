@@ -2,8 +2,11 @@
 //! `Trajectory` of stamped `world_from_positioning` poses, interpolated at
 //! any stamp inside it (linear in translation, spherical in rotation) and
 //! never extrapolated; `tum.rs` reads and writes the TUM format SLAM tools
-//! export (`t x y z qx qy qz qw`).
+//! export (`t x y z qx qy qz qw`); `bag.rs` reads one from a ROS bag's
+//! pose topic or tf tree (`tf_chain.rs`).
 
+pub mod bag;
+pub mod tf_chain;
 pub mod tum;
 
 use nalgebra::{Isometry3, Translation3, UnitQuaternion};
