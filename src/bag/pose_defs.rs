@@ -13,7 +13,10 @@ macro_rules! sep {
 
 macro_rules! header1 {
     () => {
-        concat!(sep!(), "std_msgs/Header\nuint32 seq\ntime stamp\nstring frame_id\n")
+        concat!(
+            sep!(),
+            "std_msgs/Header\nuint32 seq\ntime stamp\nstring frame_id\n"
+        )
     };
 }
 
@@ -126,9 +129,17 @@ pub const ODOMETRY: MessageType = MessageType {
 pub const POSE_STAMPED: MessageType = MessageType {
     ros1_name: "geometry_msgs/PoseStamped",
     ros1_md5: "d3812c3cbc69362b77dc0b19b345f8f5",
-    ros1_definition: concat!("Header header\nPose pose\n", header1!(), pose!("geometry_msgs/")),
+    ros1_definition: concat!(
+        "Header header\nPose pose\n",
+        header1!(),
+        pose!("geometry_msgs/")
+    ),
     ros2_name: "geometry_msgs/msg/PoseStamped",
-    ros2_schema: concat!("std_msgs/Header header\nPose pose\n", header2!(), pose!("geometry_msgs/")),
+    ros2_schema: concat!(
+        "std_msgs/Header header\nPose pose\n",
+        header2!(),
+        pose!("geometry_msgs/")
+    ),
 };
 
 /// `geometry_msgs/PoseWithCovarianceStamped`.
@@ -154,7 +165,12 @@ mod tests {
 
     #[test]
     fn definitions_name_their_dependencies_once_each() {
-        for t in [TF_MESSAGE, ODOMETRY, POSE_STAMPED, POSE_WITH_COVARIANCE_STAMPED] {
+        for t in [
+            TF_MESSAGE,
+            ODOMETRY,
+            POSE_STAMPED,
+            POSE_WITH_COVARIANCE_STAMPED,
+        ] {
             for text in [t.ros1_definition, t.ros2_schema] {
                 let mut names: Vec<&str> = text
                     .lines()

@@ -54,7 +54,12 @@ impl PoseFields {
         let [x, y, z, w] = self.orientation_xyzw;
         let q = Quaternion::new(w, x, y, z);
         let norm = q.norm();
-        if !self.position.iter().chain(&self.orientation_xyzw).all(|v| v.is_finite()) {
+        if !self
+            .position
+            .iter()
+            .chain(&self.orientation_xyzw)
+            .all(|v| v.is_finite())
+        {
             return Err("pose has a non-finite number".into());
         }
         if !(0.9..=1.1).contains(&norm) {
@@ -180,14 +185,13 @@ pub fn decode_stamped_pose(
             child_frame_id: String::new(),
             pose: m.pose,
         }),
-        PoseMsgKind::PoseWithCovarianceStamped => PoseWithCovarianceStampedMsg::decode(
-            data, encoding,
-        )
-        .map(|m| StampedPose {
-            header: m.header,
-            child_frame_id: String::new(),
-            pose: m.pose,
-        }),
+        PoseMsgKind::PoseWithCovarianceStamped => {
+            PoseWithCovarianceStampedMsg::decode(data, encoding).map(|m| StampedPose {
+                header: m.header,
+                child_frame_id: String::new(),
+                pose: m.pose,
+            })
+        }
         PoseMsgKind::Tf => Err("tf2_msgs/TFMessage carries many transforms, not one pose".into()),
     }
 }

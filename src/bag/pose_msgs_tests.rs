@@ -83,7 +83,11 @@ fn every_message_round_trips_in_both_encodings_whatever_the_padding() {
         let seq = if enc == Encoding::Ros1 { 7 } else { 0 };
         for id in ["", "m", "ma", "map", "odom", "world"] {
             let t = tf(seq, &[id, "odom", id]);
-            assert_eq!(TfMessage::decode(&t.encode(enc), enc).unwrap(), t, "{enc:?} {id:?}");
+            assert_eq!(
+                TfMessage::decode(&t.encode(enc), enc).unwrap(),
+                t,
+                "{enc:?} {id:?}"
+            );
             let o = odom(seq, id);
             assert_eq!(OdometryMsg::decode(&o.encode(enc), enc).unwrap(), o);
             let p = PoseStampedMsg {
@@ -96,7 +100,10 @@ fn every_message_round_trips_in_both_encodings_whatever_the_padding() {
                 pose: pose(4.0),
                 covariance: [0.5; 36],
             };
-            assert_eq!(PoseWithCovarianceStampedMsg::decode(&c.encode(enc), enc).unwrap(), c);
+            assert_eq!(
+                PoseWithCovarianceStampedMsg::decode(&c.encode(enc), enc).unwrap(),
+                c
+            );
             let s = decode_stamped_pose(PoseMsgKind::Odometry, &o.encode(enc), enc).unwrap();
             assert_eq!((s.child_frame_id.as_str(), s.pose), ("base_link", o.pose));
         }
@@ -135,7 +142,10 @@ fn big_endian_cdr_is_read() {
     let m = TfMessage::decode(&out, Encoding::Cdr).unwrap();
     let t = &m.transforms[0];
     assert_eq!(t.header.stamp_ns, 5_250_000_000);
-    assert_eq!((t.header.frame_id.as_str(), t.child_frame_id.as_str()), ("odom", "base_link"));
+    assert_eq!(
+        (t.header.frame_id.as_str(), t.child_frame_id.as_str()),
+        ("odom", "base_link")
+    );
     assert_eq!(t.transform.position, [1.0, 2.0, 3.0]);
 }
 
@@ -147,7 +157,10 @@ fn every_truncation_is_an_error_naming_the_field() {
                 let e = decode_any(kind, &bytes[..n], enc);
                 // A cut inside CDR's end padding still decodes; nothing else may.
                 if e.is_ok() {
-                    assert!(enc == Encoding::Cdr && bytes.len() - n < 8, "{kind:?} {enc:?} cut at {n}");
+                    assert!(
+                        enc == Encoding::Cdr && bytes.len() - n < 8,
+                        "{kind:?} {enc:?} cut at {n}"
+                    );
                 }
             }
             let e = decode_any(kind, &bytes[..bytes.len() / 2], enc).unwrap_err();
@@ -179,13 +192,21 @@ fn huge_counts_extra_bytes_and_bad_quaternions_are_refused() {
     assert!(p.isometry().unwrap_err().contains("non-finite"));
     let iso = pose(0.0).isometry().unwrap();
     let back = PoseFields::from_isometry(&iso);
-    assert!((back.isometry().unwrap().rotation.angle() - std::f64::consts::FRAC_PI_2).abs() < 1e-12);
+    assert!(
+        (back.isometry().unwrap().rotation.angle() - std::f64::consts::FRAC_PI_2).abs() < 1e-12
+    );
 }
 
 #[test]
 fn type_names_of_both_spellings_are_known() {
-    assert_eq!(PoseMsgKind::from_type_name("tf2_msgs/TFMessage"), Some(PoseMsgKind::Tf));
-    assert_eq!(PoseMsgKind::from_type_name("nav_msgs/msg/Odometry"), Some(PoseMsgKind::Odometry));
+    assert_eq!(
+        PoseMsgKind::from_type_name("tf2_msgs/TFMessage"),
+        Some(PoseMsgKind::Tf)
+    );
+    assert_eq!(
+        PoseMsgKind::from_type_name("nav_msgs/msg/Odometry"),
+        Some(PoseMsgKind::Odometry)
+    );
     assert_eq!(
         PoseMsgKind::from_type_name("geometry_msgs/msg/PoseWithCovarianceStamped"),
         Some(PoseMsgKind::PoseWithCovarianceStamped)
@@ -194,24 +215,30 @@ fn type_names_of_both_spellings_are_known() {
 }
 
 fn arb_header(cdr: bool) -> impl Strategy<Value = Header> {
-    (any::<u32>(), 0i64..4_000_000_000, 0u32..1_000_000_000, "[a-z_/]{0,12}").prop_map(
-        move |(seq, sec, nsec, frame_id)| Header {
+    (
+        any::<u32>(),
+        0i64..4_000_000_000,
+        0u32..1_000_000_000,
+        "[a-z_/]{0,12}",
+    )
+        .prop_map(move |(seq, sec, nsec, frame_id)| Header {
             seq: if cdr { 0 } else { seq },
             // ROS 1 stamps are u32 seconds; CDR's are i32.
             stamp_ns: i128::from(if cdr { sec % (i32::MAX as i64) } else { sec }) * 1_000_000_000
                 + i128::from(nsec),
             frame_id,
-        },
-    )
+        })
 }
 
 fn arb_pose() -> impl Strategy<Value = PoseFields> {
-    (prop::array::uniform3(-1e6f64..1e6), prop::array::uniform4(-1f64..1.0)).prop_map(
-        |(position, orientation_xyzw)| PoseFields {
+    (
+        prop::array::uniform3(-1e6f64..1e6),
+        prop::array::uniform4(-1f64..1.0),
+    )
+        .prop_map(|(position, orientation_xyzw)| PoseFields {
             position,
             orientation_xyzw,
-        },
-    )
+        })
 }
 
 proptest! {

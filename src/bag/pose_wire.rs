@@ -197,7 +197,7 @@ impl Writer {
 
     fn align(&mut self, to: usize) {
         if self.cdr {
-            while (self.out.len() - self.origin) % to != 0 {
+            while !(self.out.len() - self.origin).is_multiple_of(to) {
                 self.out.push(0);
             }
         }

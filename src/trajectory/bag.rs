@@ -8,95 +8,21 @@
 //! sorted, each counted in the warnings. Memory: the chain's poses, nothing
 //! of the rest of the bag beyond one chunk.
 
-use std::fmt;
 use std::path::Path;
-use std::str::FromStr;
 
 use nalgebra::Isometry3;
 
+pub use super::source::TrajectorySource;
 use super::tf_chain::{
     compose, describe_edges, find_chain, is_static_topic, normalise_frame, EdgeTally, LinkPoses,
     TfEdge,
 };
 use super::Trajectory;
-use crate::bag::control::{read_with, Control};
+use crate::bag::control::read_with;
+pub use crate::bag::control::Control;
 use crate::bag::pose_msgs::{decode_stamped_pose, PoseMsgKind, TfMessage};
 use crate::bag::{open_bag, BagReader, ReadFilter, TopicInfo};
 use crate::{Error, Result};
-
-/// Where in a bag the trajectory is.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub enum TrajectorySource {
-    /// A pose topic: Odometry, PoseStamped or PoseWithCovarianceStamped.
-    Topic { topic: String },
-    /// The tf tree: `world_from_positioning` is `world_frame` → … → `positioning_frame`.
-    Tf {
-        world_frame: String,
-        positioning_frame: String,
-    },
-}
-
-impl TrajectorySource {
-    /// Parses `topic:/odom` or `tf:WORLD:POSITIONING` (`tf:map:laser`).
-    pub fn parse(text: &str) -> std::result::Result<TrajectorySource, String> {
-        let usage = "expected topic:/NAME or tf:WORLD_FRAME:POSITIONING_FRAME";
-        let (kind, rest) = text
-            .split_once(':')
-            .ok_or_else(|| format!("trajectory source '{text}': {usage}"))?;
-        match kind.trim() {
-            "topic" => {
-                let topic = rest.trim();
-                if topic.is_empty() {
-                    return Err(format!("trajectory source '{text}': no topic name; {usage}"));
-                }
-                Ok(TrajectorySource::Topic {
-                    topic: topic.to_string(),
-                })
-            }
-            "tf" => {
-                let frames: Vec<&str> = rest.split(':').map(|f| normalise_frame(f.trim())).collect();
-                match frames.as_slice() {
-                    [world, positioning] if !world.is_empty() && !positioning.is_empty() => {
-                        if world == positioning {
-                            return Err(format!(
-                                "trajectory source '{text}': the world and positioning frames are both '{world}'"
-                            ));
-                        }
-                        Ok(TrajectorySource::Tf {
-                            world_frame: world.to_string(),
-                            positioning_frame: positioning.to_string(),
-                        })
-                    }
-                    _ => Err(format!(
-                        "trajectory source '{text}': tf needs two frame names; {usage}"
-                    )),
-                }
-            }
-            other => Err(format!(
-                "trajectory source '{text}': unknown kind '{other}'; {usage}"
-            )),
-        }
-    }
-}
-
-impl FromStr for TrajectorySource {
-    type Err = String;
-    fn from_str(s: &str) -> std::result::Result<Self, String> {
-        TrajectorySource::parse(s)
-    }
-}
-
-impl fmt::Display for TrajectorySource {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            TrajectorySource::Topic { topic } => write!(f, "topic:{topic}"),
-            TrajectorySource::Tf {
-                world_frame,
-                positioning_frame,
-            } => write!(f, "tf:{world_frame}:{positioning_frame}"),
-        }
-    }
-}
 
 /// A trajectory read from a bag.
 #[derive(Debug, Clone, PartialEq)]
@@ -151,7 +77,10 @@ fn tf_topics(bag: &dyn BagReader) -> Vec<TopicInfo> {
 
 fn decode_tf(bag_path: &Path, topic: &TopicInfo, data: &[u8], log_ns: u64) -> Result<TfMessage> {
     TfMessage::decode(data, topic.encoding).map_err(|e| {
-        Error::format(bag_path, format!("{}: message at {log_ns} ns: {e}", topic.name))
+        Error::format(
+            bag_path,
+            format!("{}: message at {log_ns} ns: {e}", topic.name),
+        )
     })
 }
 
@@ -173,7 +102,11 @@ fn tally_edges(bag: &mut dyn BagReader, control: &mut Control<'_>) -> Result<Vec
         };
         let msg = decode_tf(&path, info, m.data, m.log_time_ns)?;
         for t in &msg.transforms {
-            tally.add(&t.header.frame_id, &t.child_frame_id, is_static_topic(m.topic));
+            tally.add(
+                &t.header.frame_id,
+                &t.child_frame_id,
+                is_static_topic(m.topic),
+            );
         }
         Ok(())
     })?;
@@ -298,9 +231,9 @@ fn from_topic(
             return Err(Error::format(
                 &path,
                 format!(
-                    "topic {topic} carries {}, not Odometry, PoseStamped or PoseWithCovarianceStamped",
-                    info.message_type
-                ),
+                "topic {topic} carries {}, not Odometry, PoseStamped or PoseWithCovarianceStamped",
+                info.message_type
+            ),
             ))
         }
     };
@@ -316,7 +249,10 @@ fn from_topic(
     read_with(bag, &filter, control, &mut |m| {
         messages += 1;
         let msg = decode_stamped_pose(kind, m.data, info.encoding).map_err(|e| {
-            Error::format(&path, format!("{topic}: message at {} ns: {e}", m.log_time_ns))
+            Error::format(
+                &path,
+                format!("{topic}: message at {} ns: {e}", m.log_time_ns),
+            )
         })?;
         let these = (
             normalise_frame(&msg.header.frame_id).to_string(),
@@ -345,7 +281,10 @@ fn from_topic(
         ));
     }
     if series.is_empty() {
-        return Err(Error::format(&path, format!("{topic}: no usable pose in {messages} messages")));
+        return Err(Error::format(
+            &path,
+            format!("{topic}: no usable pose in {messages} messages"),
+        ));
     }
     let series = clean_series(topic, series, &mut warnings);
     let frames_chain = match frames {
@@ -417,8 +356,14 @@ fn from_tf(
         let from_static = is_static_topic(m.topic);
         let msg = decode_tf(&path, info, m.data, m.log_time_ns)?;
         for t in &msg.transforms {
-            let (parent, child) = (normalise_frame(&t.header.frame_id), normalise_frame(&t.child_frame_id));
-            let Some(k) = links.iter().position(|l| l.parent == parent && l.child == child) else {
+            let (parent, child) = (
+                normalise_frame(&t.header.frame_id),
+                normalise_frame(&t.child_frame_id),
+            );
+            let Some(k) = links
+                .iter()
+                .position(|l| l.parent == parent && l.child == child)
+            else {
                 continue;
             };
             let Ok(iso) = t.transform.isometry() else {

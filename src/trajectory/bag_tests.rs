@@ -19,11 +19,19 @@ fn sources_parse_from_cli_text_and_print_back() {
     );
     assert_eq!(tf.to_string(), "tf:map:laser");
     assert_eq!(
-        "tf:/odom:/laser".parse::<TrajectorySource>().unwrap().to_string(),
+        "tf:/odom:/laser"
+            .parse::<TrajectorySource>()
+            .unwrap()
+            .to_string(),
         "tf:odom:laser"
     );
     let topic: TrajectorySource = "topic:/odom".parse().unwrap();
-    assert_eq!(topic, TrajectorySource::Topic { topic: "/odom".into() });
+    assert_eq!(
+        topic,
+        TrajectorySource::Topic {
+            topic: "/odom".into()
+        }
+    );
     assert_eq!(topic.to_string(), "topic:/odom");
     for (bad, says) in [
         ("/odom", "expected topic:"),
@@ -52,14 +60,23 @@ fn repeated_stamps_are_dropped_and_disorder_sorted_with_warnings() {
     let mut w = Vec::new();
     let s = clean_series(
         "/odom",
-        vec![(0.0, at(0.0)), (1.0, at(1.0)), (1.0, at(9.0)), (3.0, at(3.0)), (2.0, at(2.0))],
+        vec![
+            (0.0, at(0.0)),
+            (1.0, at(1.0)),
+            (1.0, at(9.0)),
+            (3.0, at(3.0)),
+            (2.0, at(2.0)),
+        ],
         &mut w,
     );
     let stamps: Vec<f64> = s.iter().map(|p| p.0).collect();
     assert_eq!(stamps, [0.0, 1.0, 2.0, 3.0]);
     assert_eq!(s[1].1, at(1.0), "the first of a repeated stamp is kept");
     assert_eq!(w.len(), 2, "{w:?}");
-    assert!(w[0].contains("1 stamps earlier") && w[0].contains("/odom"), "{w:?}");
+    assert!(
+        w[0].contains("1 stamps earlier") && w[0].contains("/odom"),
+        "{w:?}"
+    );
     assert!(w[1].contains("1 messages repeat"), "{w:?}");
     let mut quiet = Vec::new();
     clean_series("x", vec![(0.0, at(0.0)), (1.0, at(1.0))], &mut quiet);

@@ -3,9 +3,10 @@
 //! any stamp inside it (linear in translation, spherical in rotation) and
 //! never extrapolated; `tum.rs` reads and writes the TUM format SLAM tools
 //! export (`t x y z qx qy qz qw`); `bag.rs` reads one from a ROS bag's
-//! pose topic or tf tree (`tf_chain.rs`).
+//! pose topic or tf tree (`tf_chain.rs`), named by a `source.rs` spec.
 
 pub mod bag;
+pub mod source;
 pub mod tf_chain;
 pub mod tum;
 

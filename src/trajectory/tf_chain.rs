@@ -117,7 +117,11 @@ pub fn find_chain(edges: &[TfEdge], from: &str, to: &str) -> Option<(Vec<String>
         }
         for &(k, inverted) in adjacent.get(frame).map(Vec::as_slice).unwrap_or(&[]) {
             let e = &edges[k];
-            let next = if inverted { e.parent.as_str() } else { e.child.as_str() };
+            let next = if inverted {
+                e.parent.as_str()
+            } else {
+                e.child.as_str()
+            };
             if !came.contains_key(next) {
                 came.insert(next, Some((k, inverted)));
                 queue.push_back(next);
@@ -137,7 +141,11 @@ pub fn find_chain(edges: &[TfEdge], from: &str, to: &str) -> Option<(Vec<String>
             is_static: e.is_static,
             messages: e.messages,
         });
-        at = if inverted { e.child.as_str() } else { e.parent.as_str() };
+        at = if inverted {
+            e.child.as_str()
+        } else {
+            e.parent.as_str()
+        };
         frames.push(at.to_string());
     }
     frames.reverse();
@@ -162,14 +170,15 @@ fn oriented(link: &Link, parent_from_child: Isometry3<f64>) -> Isometry3<f64> {
     }
 }
 
+/// A chain's poses over time: stamps (s), the chain's first frame from its
+/// last at each, and how many stamps were left out.
+pub type Composed = (Vec<f64>, Vec<Isometry3<f64>>, usize);
+
 /// The chain composed: stamps and `from_to` poses at the stamps of the
 /// dynamic link with the most poses, each other dynamic link interpolated
 /// there; stamps outside another link's span are left out (counted in the
-/// second value). All static: the one pose, at the latest static stamp.
-pub fn compose(
-    links: &[Link],
-    poses: &[LinkPoses],
-) -> Result<(Vec<f64>, Vec<Isometry3<f64>>, usize), String> {
+/// third value). All static: the one pose, at the latest static stamp.
+pub fn compose(links: &[Link], poses: &[LinkPoses]) -> Result<Composed, String> {
     let reference = poses
         .iter()
         .enumerate()
@@ -185,7 +194,10 @@ pub fn compose(
             let parent_from_child = match p {
                 LinkPoses::Static(Some((_, iso))) => *iso,
                 LinkPoses::Static(None) => {
-                    return Err(format!("no transform read for {}→{}", link.parent, link.child))
+                    return Err(format!(
+                        "no transform read for {}→{}",
+                        link.parent, link.child
+                    ))
                 }
                 LinkPoses::Dynamic(series) => match series.world_from_positioning_at(t) {
                     Some(iso) => iso,
@@ -254,7 +266,10 @@ mod tests {
         assert!(links.iter().all(|l| l.inverted));
         let (frames, links) = find_chain(&edges, "imu", "laser").unwrap();
         assert_eq!(frames, ["imu", "base_link", "laser"]);
-        assert_eq!(links.iter().map(|l| l.inverted).collect::<Vec<_>>(), [true, false]);
+        assert_eq!(
+            links.iter().map(|l| l.inverted).collect::<Vec<_>>(),
+            [true, false]
+        );
         assert!(find_chain(&edges, "map", "camera").is_none());
         assert!(find_chain(&edges, "world", "laser").is_none());
     }
@@ -278,21 +293,43 @@ mod tests {
     #[test]
     fn composition_interpolates_the_sparser_link_and_drops_stamps_outside_it() {
         let links = vec![
-            Link { parent: "odom".into(), child: "base".into(), inverted: false, is_static: false, messages: 5 },
-            Link { parent: "laser".into(), child: "base".into(), inverted: true, is_static: false, messages: 2 },
+            Link {
+                parent: "odom".into(),
+                child: "base".into(),
+                inverted: false,
+                is_static: false,
+                messages: 5,
+            },
+            Link {
+                parent: "laser".into(),
+                child: "base".into(),
+                inverted: true,
+                is_static: false,
+                messages: 2,
+            },
         ];
         let shift = |x: f64| Isometry3::new(Vector3::new(x, 0.0, 0.0), Vector3::zeros());
-        let dense = Trajectory::new(vec![0.0, 1.0, 2.0, 3.0, 4.0], (0..5).map(|k| shift(k as f64)).collect()).unwrap();
+        let dense = Trajectory::new(
+            vec![0.0, 1.0, 2.0, 3.0, 4.0],
+            (0..5).map(|k| shift(k as f64)).collect(),
+        )
+        .unwrap();
         let sparse = Trajectory::new(vec![1.0, 3.0], vec![shift(-1.0), shift(-3.0)]).unwrap();
-        let (stamps, poses, left_out) =
-            compose(&links, &[LinkPoses::Dynamic(dense), LinkPoses::Dynamic(sparse)]).unwrap();
+        let (stamps, poses, left_out) = compose(
+            &links,
+            &[LinkPoses::Dynamic(dense), LinkPoses::Dynamic(sparse)],
+        )
+        .unwrap();
         assert_eq!(stamps, [1.0, 2.0, 3.0]);
         assert_eq!(left_out, 2);
         // odom_from_base · (laser_from_base)^-1 = x + (-(-x)) = 2x at t = x.
         for (t, p) in stamps.iter().zip(&poses) {
             assert!((p.translation.x - 2.0 * t).abs() < 1e-12, "{t}: {p}");
         }
-        let fixed = [LinkPoses::Static(Some((7.0, shift(0.5)))), LinkPoses::Static(Some((2.0, shift(0.25))))];
+        let fixed = [
+            LinkPoses::Static(Some((7.0, shift(0.5)))),
+            LinkPoses::Static(Some((2.0, shift(0.25)))),
+        ];
         let (stamps, poses, _) = compose(&links, &fixed).unwrap();
         assert_eq!(stamps, [7.0]);
         assert!((poses[0].translation.x - 0.25).abs() < 1e-12);
