@@ -30,6 +30,11 @@ pub struct ReconstructArgs {
     /// (a real SLAM trajectory is better when you have one).
     #[arg(long)]
     pub trajectory: String,
+    /// With a ROS bag as --trajectory: which poses, `tf:WORLD_FRAME:LIDAR_FRAME`
+    /// (the tf chain, e.g. tf:map:laser) or `topic:/odom` (Odometry, PoseStamped,
+    /// PoseWithCovarianceStamped).
+    #[arg(long)]
+    pub pose_source: Option<String>,
     /// The result file of the calibration; its rough pose is reconstructed too, for comparison.
     #[arg(long)]
     pub calibration: PathBuf,
@@ -72,7 +77,8 @@ pub fn run(args: ReconstructArgs) -> anyhow::Result<()> {
     let files = DriveFiles {
         acquisition: args.acquisition.clone(),
         positioning: args.positioning.clone(),
-        trajectory: TrajectorySpec::parse(&args.trajectory),
+        trajectory: TrajectorySpec::parse(&args.trajectory, args.pose_source.as_deref())
+            .map_err(anyhow::Error::msg)?,
         calibration: args.calibration.clone(),
     };
     let mut settings = DriveSettings::default();

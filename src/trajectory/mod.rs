@@ -2,9 +2,14 @@
 //! `Trajectory` of stamped `world_from_positioning` poses, interpolated at
 //! any stamp inside it (linear in translation, spherical in rotation) and
 //! never extrapolated; `tum.rs` reads and writes the TUM format SLAM tools
-//! export (`t x y z qx qy qz qw`).
+//! export (`t x y z qx qy qz qw`); `bag.rs` reads one from a ROS bag's
+//! pose topic or tf tree (`tf_chain.rs`), named by a `source.rs` spec;
+//! `spec.rs` names any of them (TUM, bag, the scan matcher) for the front ends.
 
+pub mod bag;
+pub mod source;
 pub mod spec;
+pub mod tf_chain;
 pub mod tum;
 
 use nalgebra::{Isometry3, Translation3, UnitQuaternion};

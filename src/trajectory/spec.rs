@@ -6,6 +6,8 @@
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 
+use super::bag::{trajectory_from_bag, Control};
+use super::source::TrajectorySource;
 use super::tum::read_tum;
 use super::Trajectory;
 use crate::scan::Scan;
@@ -16,17 +18,45 @@ use crate::{Error, Result};
 pub enum TrajectorySpec {
     /// A TUM file (`t x y z qx qy qz qw`).
     Tum(PathBuf),
+    /// A ROS bag's pose topic or tf chain.
+    Bag {
+        path: PathBuf,
+        source: TrajectorySource,
+    },
     /// The built-in 2D scan matcher on the positioning scans.
     Icp,
 }
 
+/// Whether `path` looks like a ROS bag (a file by its extension, or a rosbag2 directory).
+fn looks_like_bag(path: &Path) -> bool {
+    path.is_dir()
+        || path
+            .extension()
+            .and_then(|e| e.to_str())
+            .is_some_and(|e| matches!(e.to_ascii_lowercase().as_str(), "bag" | "mcap" | "db3"))
+}
+
 impl TrajectorySpec {
-    /// From the command line: `icp`, or a path (a TUM text file).
-    pub fn parse(text: &str) -> TrajectorySpec {
+    /// From the command line: `icp`, a TUM file, or a bag with its pose source
+    /// (`tf:WORLD:FRAME` or `topic:/NAME`).
+    pub fn parse(
+        text: &str,
+        pose_source: Option<&str>,
+    ) -> std::result::Result<TrajectorySpec, String> {
         if text.eq_ignore_ascii_case("icp") {
-            TrajectorySpec::Icp
-        } else {
-            TrajectorySpec::Tum(PathBuf::from(text))
+            return Ok(TrajectorySpec::Icp);
+        }
+        let path = PathBuf::from(text);
+        match pose_source {
+            Some(s) => Ok(TrajectorySpec::Bag {
+                path,
+                source: TrajectorySource::parse(s)?,
+            }),
+            None if looks_like_bag(&path) => Err(format!(
+                "{text} is a ROS bag: say which poses to read with --pose-source \
+                 tf:WORLD_FRAME:LIDAR_FRAME or topic:/odom"
+            )),
+            None => Ok(TrajectorySpec::Tum(path)),
         }
     }
 }
@@ -47,19 +77,28 @@ pub fn load_trajectory(
     cancel: Option<&AtomicBool>,
     progress: &mut dyn FnMut(f64),
 ) -> Result<LoadedTrajectory> {
-    let _ = (cancel, &progress);
     match spec {
         TrajectorySpec::Tum(path) => Ok(LoadedTrajectory {
             trajectory: read_tum(path)?,
-            source: display_name(path),
+            source: path.display().to_string(),
             warnings: Vec::new(),
         }),
-        TrajectorySpec::Icp => {
-            let Some(_scan) = positioning else {
-                return Err(Error::InvalidInput(
-                    "the scan matcher needs the positioning lidar's scans (--positioning)".into(),
-                ));
+        TrajectorySpec::Bag { path, source } => {
+            let mut control = Control::new(progress, cancel);
+            let read = trajectory_from_bag(path, source, &mut control)?;
+            let chain = if read.frames_chain.is_empty() {
+                String::new()
+            } else {
+                format!(", chain {}", read.frames_chain.join(" → "))
             };
+            Ok(LoadedTrajectory {
+                trajectory: read.trajectory,
+                source: format!("{} {source}{chain}", path.display()),
+                warnings: read.warnings,
+            })
+        }
+        TrajectorySpec::Icp => {
+            let _ = positioning;
             Err(Error::InvalidInput(
                 "the built-in scan matcher is not in this build".into(),
             ))
@@ -67,6 +106,23 @@ pub fn load_trajectory(
     }
 }
 
-fn display_name(path: &Path) -> String {
-    path.display().to_string()
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn specs_parse_from_the_command_line() {
+        assert_eq!(TrajectorySpec::parse("ICP", None), Ok(TrajectorySpec::Icp));
+        assert_eq!(
+            TrajectorySpec::parse("run/trajectory.tum", None),
+            Ok(TrajectorySpec::Tum("run/trajectory.tum".into()))
+        );
+        let e = TrajectorySpec::parse("drive.mcap", None).unwrap_err();
+        assert!(e.contains("--pose-source"), "{e}");
+        assert!(matches!(
+            TrajectorySpec::parse("drive.bag", Some("tf:map:laser")),
+            Ok(TrajectorySpec::Bag { .. })
+        ));
+        assert!(TrajectorySpec::parse("drive.bag", Some("nonsense")).is_err());
+    }
 }
