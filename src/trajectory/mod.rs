@@ -4,6 +4,7 @@
 //! never extrapolated; `tum.rs` reads and writes the TUM format SLAM tools
 //! export (`t x y z qx qy qz qw`).
 
+pub mod icp;
 pub mod tum;
 
 use nalgebra::{Isometry3, Translation3, UnitQuaternion};
