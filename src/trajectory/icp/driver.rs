@@ -144,7 +144,10 @@ pub fn trajectory_from_scans(
             (pose.translation() - kf.translation()).norm() >= settings.keyframe_distance_m
                 || wrap_angle(pose.theta - kf.theta).abs() >= settings.keyframe_angle_rad
         });
-        if enough && !report.prior_only && (far_from_keyframe || map.is_empty()) {
+        // The map starts with the first scan that has enough points (at its
+        // predicted pose if earlier ones had too few) and grows with the
+        // matched scans that have moved far enough.
+        if enough && (map.is_empty() || (!report.prior_only && far_from_keyframe)) {
             map.add_keyframe(points.iter().map(|p| pose.apply(*p)).collect(), &map_params);
             keyframe_pose = Some(pose);
         }

@@ -206,6 +206,25 @@ fn repeated_stamps_are_skipped_and_empty_scans_follow_the_prior() {
 }
 
 #[test]
+fn a_first_scan_without_returns_only_delays_the_map() {
+    let (truth, mut frames) = drive(&room(), room_loop, 2.0, RATE_HZ, 4);
+    frames[0].ranges_m.fill(f64::NAN);
+    let result = run(&frames);
+    assert!(result.per_scan[1].prior_only && !result.per_scan[2].prior_only);
+    // The world is the first (empty) scan's pose; the map starts at the
+    // second, placed where the prior (standing still) puts it, so later
+    // poses are off by the motion between the first two scans.
+    let step = truth[0].inverse().compose(&truth[1]);
+    let pairs = in_truth_world(&truth, &result);
+    let (e, t) = pairs.last().unwrap();
+    let relative = Se2::new(e.x, e.y, e.theta).compose(&step);
+    assert!(
+        (relative.translation() - t.translation()).norm() < 0.01,
+        "{relative:?} vs {t:?}"
+    );
+}
+
+#[test]
 fn se2_exp_log_compose_and_inverse_agree() {
     let a = Se2::new(1.0, -2.0, 0.7);
     let b = Se2::new(-0.3, 0.4, -2.9);
