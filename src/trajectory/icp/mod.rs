@@ -82,7 +82,8 @@ impl Default for IcpSettings {
     }
 }
 
-/// How one scan's match went.
+/// How one scan's match went. The first scan defines the world and is not
+/// matched: 0 iterations, 0 inliers, RMS NaN.
 #[derive(Debug, Clone, PartialEq)]
 pub struct MatchReport {
     pub stamp_s: f64,
