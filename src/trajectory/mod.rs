@@ -7,6 +7,7 @@
 //! `spec.rs` names any of them (TUM, bag, the scan matcher) for the front ends.
 
 pub mod bag;
+pub mod icp;
 pub mod source;
 pub mod spec;
 pub mod tf_chain;

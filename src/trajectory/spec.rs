@@ -4,9 +4,10 @@
 //! (good enough for a short indoor drive; a real SLAM trajectory is better).
 
 use std::path::{Path, PathBuf};
-use std::sync::atomic::AtomicBool;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 use super::bag::{trajectory_from_bag, Control};
+use super::icp::{trajectory_from_scans, IcpSettings};
 use super::source::TrajectorySource;
 use super::tum::read_tum;
 use super::Trajectory;
@@ -98,10 +99,30 @@ pub fn load_trajectory(
             })
         }
         TrajectorySpec::Icp => {
-            let _ = positioning;
-            Err(Error::InvalidInput(
-                "the built-in scan matcher is not in this build".into(),
-            ))
+            let Some(scan) = positioning else {
+                return Err(Error::InvalidInput(
+                    "the built-in scan matcher needs the positioning lidar's scans".into(),
+                ));
+            };
+            let matched = trajectory_from_scans(
+                &scan.frames,
+                &IcpSettings::default(),
+                &mut |done, total| {
+                    progress(done as f64 / total.max(1) as f64);
+                    !cancel.is_some_and(|c| c.load(Ordering::Relaxed))
+                },
+            )?;
+            let mut warnings = matched.warnings;
+            warnings.push(
+                "the trajectory comes from the built-in scan matcher (world = the first scan's \
+                 pose): good enough for a short indoor drive; a SLAM trajectory is better"
+                    .into(),
+            );
+            Ok(LoadedTrajectory {
+                trajectory: matched.trajectory,
+                source: "the built-in scan matcher on the positioning scans".into(),
+                warnings,
+            })
         }
     }
 }
