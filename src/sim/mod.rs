@@ -18,6 +18,7 @@
 
 mod cramer_rao;
 mod cramer_rao_offsets;
+pub mod drive;
 mod footprint;
 pub mod monte_carlo;
 mod placement;
