@@ -30,32 +30,38 @@
 //! trajectory may carry SLAM-like error (`TrajectoryNoise`); the truth is
 //! kept apart.
 
+mod cast;
 mod path;
+mod truth;
 mod world;
 mod write;
 
 #[cfg(test)]
+mod output_tests;
+#[cfg(test)]
 mod tests;
 
-use nalgebra::{Isometry3, Point3, Vector3};
+use nalgebra::{Isometry3, Point3};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
+pub use cast::beam_interval_s;
 pub use path::{
     PlatformPath, TrajectoryNoise, CORRIDOR_MARGIN_M, LOOP_CORNER_RADIUS_M, LOOP_COUNT,
     LOOP_HALF_SIDES_M, WEAVE_AMPLITUDE_M, WEAVE_WAVELENGTH_M,
 };
+pub use truth::{CorridorTruth, CubeTruth, DriveTruth, TruthPlane};
 pub use world::{
-    CorridorTruth, CubeTruth, DriveWorld, TruthPlane, CORRIDOR_HEIGHT_M, CORRIDOR_LENGTH_M,
-    CORRIDOR_WIDTH_LIMITS_M, CUBE_CENTRE_XY_M, CUBE_ROOM_SIZE_M, CUBE_SIDE_M, CUBE_YAW_RAD,
-    DEFAULT_CORRIDOR_WIDTH_M,
+    DriveWorld, CORRIDOR_HEIGHT_M, CORRIDOR_LENGTH_M, CORRIDOR_WIDTH_LIMITS_M, CUBE_CENTRE_XY_M,
+    CUBE_ROOM_SIZE_M, CUBE_SIDE_M, CUBE_YAW_RAD, DEFAULT_CORRIDOR_WIDTH_M,
 };
 pub use write::{drive_truth_to_json, read_drive_truth, write_drive_dir};
 
-use crate::scan::{Scan, ScanFrame, SensorRole};
-use crate::sim::{intersect, paper_rough_error, paper_truth_pose, perturbed, Rect, SensorModel};
+use crate::scan::{Scan, SensorRole};
+use crate::sim::{paper_rough_error, paper_truth_pose, perturbed, SensorModel};
 use crate::trajectory::Trajectory;
 use crate::{Error, Result};
+use cast::{drive_scan, planes_with_hits, HitLog, Lidar};
 use world::World;
 
 /// A gap between hits of a plane longer than this (s) starts a new pass.
@@ -119,43 +125,6 @@ impl DriveConfig {
     }
 }
 
-/// The truth of a drive.
-#[derive(Debug, Clone, PartialEq)]
-pub struct DriveTruth {
-    /// The true `positioning_from_acquisition`.
-    pub positioning_from_acquisition: Isometry3<f64>,
-    /// The rough pose given with the drive.
-    pub rough: Isometry3<f64>,
-    /// `A`'s clock minus the true clock (s); a reconstruction needs
-    /// `time_offset_s = −acquisition_clock_offset_s`.
-    pub acquisition_clock_offset_s: f64,
-    pub world: DriveWorld,
-    /// Every surface, with the acquisition lidar's hits on it.
-    pub planes: Vec<TruthPlane>,
-    /// The cube, in the cube room.
-    pub cube: Option<CubeTruth>,
-    /// The corridor's width and axis, in the corridor.
-    pub corridor: Option<CorridorTruth>,
-}
-
-impl DriveTruth {
-    /// Index in `planes` of the plane `p` lies on (within `tolerance_m` of
-    /// it, inside its extent grown by `tolerance_m`); the nearest when several do.
-    pub fn plane_of(&self, p: &Point3<f64>, tolerance_m: f64) -> Option<usize> {
-        self.planes
-            .iter()
-            .enumerate()
-            .filter_map(|(k, plane)| plane.distance_if_on(p, tolerance_m).map(|d| (d, k)))
-            .min_by(|a, b| a.0.total_cmp(&b.0))
-            .map(|(_, k)| k)
-    }
-
-    /// Index of the plane named `name`.
-    pub fn plane_named(&self, name: &str) -> Option<usize> {
-        self.planes.iter().position(|p| p.name == name)
-    }
-}
-
 /// A simulated drive.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SimDrive {
@@ -169,13 +138,6 @@ pub struct SimDrive {
     /// The true trajectory (what the beams were cast with).
     pub trajectory_truth: Trajectory,
     pub truth: DriveTruth,
-}
-
-/// Time between neighbouring beams (s): the frame period over the steps
-/// of a full turn (`2π / angle_increment`).
-pub fn beam_interval_s(model: &SensorModel) -> f64 {
-    let steps = (2.0 * std::f64::consts::PI / model.angle_increment_rad).round();
-    model.frame_period_s / steps
 }
 
 fn check_config(config: &DriveConfig) -> Result<()> {
@@ -250,116 +212,6 @@ fn check_clear(
     Ok(())
 }
 
-/// The nearest rectangle a ray hits: distance (m) and index.
-fn nearest(rects: &[Rect], origin: &Point3<f64>, dir: &Vector3<f64>) -> Option<(f64, usize)> {
-    let mut best: Option<(f64, usize)> = None;
-    for (k, rect) in rects.iter().enumerate() {
-        if let Some(t) = intersect(rect, origin, dir) {
-            if best.is_none_or(|(bt, _)| t < bt) {
-                best = Some((t, k));
-            }
-        }
-    }
-    best
-}
-
-/// What the acquisition lidar's hits add up to, per plane.
-struct HitLog {
-    sum_sq_m2: Vec<f64>,
-    times_s: Vec<Vec<f64>>,
-}
-
-/// One lidar's frames along the drive, each beam cast at its own time.
-/// `sensor_from_lidar` places the lidar in `P`'s frame; frame `k` starts
-/// at true time `first + k·period` and is stamped `+ clock_offset_s`.
-#[allow(clippy::too_many_arguments)]
-fn drive_scan(
-    world: &World,
-    truth: &Trajectory,
-    model: &SensorModel,
-    role: SensorRole,
-    positioning_from_lidar: &Isometry3<f64>,
-    clock_offset_s: f64,
-    noise: bool,
-    rng: &mut ChaCha8Rng,
-    mut log: Option<&mut HitLog>,
-) -> Result<Scan> {
-    let dt = beam_interval_s(model);
-    let sweep = (model.n_beams - 1) as f64 * dt;
-    let (first, last) = truth.span_s();
-    let local_dirs: Vec<Vector3<f64>> = (0..model.n_beams)
-        .map(|i| {
-            let phi = model.bearing_rad(i);
-            Vector3::new(phi.cos(), phi.sin(), 0.0)
-        })
-        .collect();
-    let mut frames = Vec::new();
-    let mut exact = vec![f64::NAN; model.n_beams];
-    for k in 0.. {
-        let t0 = first + k as f64 * model.frame_period_s;
-        if t0 + sweep > last {
-            break;
-        }
-        for (i, local) in local_dirs.iter().enumerate() {
-            let t = t0 + i as f64 * dt;
-            let pose = truth.world_from_positioning_at(t).ok_or_else(|| {
-                Error::InvalidInput(format!("no true pose at t = {t} s (outside the drive)"))
-            })?;
-            let world_from_lidar = pose * positioning_from_lidar;
-            let origin = world_from_lidar * Point3::origin();
-            let dir = world_from_lidar.rotation * local;
-            exact[i] = match nearest(&world.rects, &origin, &dir) {
-                Some((r, plane)) if model.in_limits(r) => {
-                    if let Some(log) = log.as_deref_mut() {
-                        let cos = world.rects[plane].normal.dot(&dir).abs();
-                        log.sum_sq_m2[plane] += (model.sigma_m * cos).powi(2);
-                        log.times_s[plane].push(t);
-                    }
-                    r
-                }
-                _ => f64::NAN,
-            };
-        }
-        frames.push(ScanFrame {
-            stamp_s: Some(t0 + clock_offset_s),
-            angle_min_rad: model.angle_min_rad,
-            angle_increment_rad: model.angle_increment_rad,
-            range_min_m: model.range_min_m,
-            range_max_m: model.range_max_m,
-            ranges_m: model.measure(&exact, noise, rng),
-            intensities: None,
-            time_increment_s: Some(dt),
-        });
-    }
-    Ok(Scan {
-        sensor: Some(role),
-        model: Some(model.model.clone()),
-        frames,
-    })
-}
-
-/// The truth planes with their hits, noise thickness and passes.
-fn planes_with_hits(world: &World, log: &HitLog) -> Vec<TruthPlane> {
-    let mut planes = world.planes.clone();
-    for ((plane, sum_sq), times) in planes.iter_mut().zip(&log.sum_sq_m2).zip(&log.times_s) {
-        plane.hits = times.len();
-        plane.noise_rms_m = if times.is_empty() {
-            0.0
-        } else {
-            (sum_sq / times.len() as f64).sqrt()
-        };
-        let mut start = 0;
-        for k in 1..=times.len() {
-            if k == times.len() || times[k] - times[k - 1] > PASS_GAP_S {
-                plane.passes.push((times[start], times[k - 1]));
-                plane.pass_hits.push(k - start);
-                start = k;
-            }
-        }
-    }
-    planes
-}
-
 /// Drives the rig through `config.world`. Deterministic in `config.seed`;
 /// the beams' exact ranges do not depend on `noise` or the trajectory noise.
 pub fn simulate_drive(config: &DriveConfig) -> Result<SimDrive> {
@@ -381,25 +233,26 @@ pub fn simulate_drive(config: &DriveConfig) -> Result<SimDrive> {
     let positioning = drive_scan(
         &world,
         &truth,
-        &config.positioning,
-        SensorRole::Positioning,
-        &Isometry3::identity(),
-        0.0,
+        &Lidar {
+            model: &config.positioning,
+            role: SensorRole::Positioning,
+            positioning_from_lidar: Isometry3::identity(),
+            clock_offset_s: 0.0,
+        },
         config.noise,
         &mut stream(1),
         None,
     )?;
-    let mut log = HitLog {
-        sum_sq_m2: vec![0.0; world.rects.len()],
-        times_s: vec![Vec::new(); world.rects.len()],
-    };
+    let mut log = HitLog::new(world.rects.len());
     let acquisition = drive_scan(
         &world,
         &truth,
-        &config.acquisition,
-        SensorRole::Acquisition,
-        &config.positioning_from_acquisition,
-        config.acquisition_clock_offset_s,
+        &Lidar {
+            model: &config.acquisition,
+            role: SensorRole::Acquisition,
+            positioning_from_lidar: config.positioning_from_acquisition,
+            clock_offset_s: config.acquisition_clock_offset_s,
+        },
         config.noise,
         &mut stream(2),
         Some(&mut log),

@@ -8,6 +8,7 @@
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
 
+use super::truth::{CorridorTruth, CubeTruth, TruthPlane};
 use crate::sim::{Rect, Surface};
 use crate::{Error, Result};
 
@@ -54,102 +55,6 @@ impl DriveWorld {
             width_m: DEFAULT_CORRIDOR_WIDTH_M,
         }
     }
-}
-
-/// One planar surface of a world and what the acquisition lidar saw of it.
-/// The plane is bounded like a `Rect`: `centre + a u + b v` with
-/// `|a| <= half_u_m`, `|b| <= half_v_m`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct TruthPlane {
-    /// "floor", "ceiling", "wall x+", "cube +x" (in the cube's frame), "cube top", "box 1 -y", ...
-    pub name: String,
-    /// Unit normal, pointing into the free space the lidars see it from.
-    pub normal: Vector3<f64>,
-    /// `normal · p = offset_m` for every point `p` of the plane (m).
-    pub offset_m: f64,
-    /// Centre of the bounded plane (world, m).
-    pub centre: Point3<f64>,
-    /// First in-plane axis (unit).
-    pub u: Vector3<f64>,
-    /// Second in-plane axis (unit, `u × v = normal`).
-    pub v: Vector3<f64>,
-    /// Half extent along `u` (m).
-    pub half_u_m: f64,
-    /// Half extent along `v` (m).
-    pub half_v_m: f64,
-    /// Acquisition beams whose exact range hit this plane within the sensor's limits.
-    pub hits: usize,
-    /// RMS of `σ·cos(incidence)` over those hits (m): the thickness along
-    /// the normal that the range noise alone gives the plane (0 without hits).
-    pub noise_rms_m: f64,
-    /// Time intervals (s, on the true clock: the trajectory's) of
-    /// contiguous hits; a gap of more than `PASS_GAP_S` splits a pass.
-    pub passes: Vec<(f64, f64)>,
-    /// Hits in each pass, in the order of `passes`.
-    pub pass_hits: Vec<usize>,
-}
-
-impl TruthPlane {
-    fn from_rect(name: impl Into<String>, rect: &Rect) -> Self {
-        TruthPlane {
-            name: name.into(),
-            normal: rect.normal,
-            offset_m: rect.normal.dot(&rect.centre.coords),
-            centre: rect.centre,
-            u: rect.u,
-            v: rect.v,
-            half_u_m: rect.half_u,
-            half_v_m: rect.half_v,
-            hits: 0,
-            noise_rms_m: 0.0,
-            passes: Vec::new(),
-            pass_hits: Vec::new(),
-        }
-    }
-
-    /// The plane as a ray-casting rectangle.
-    pub fn rect(&self) -> Rect {
-        Rect {
-            centre: self.centre,
-            normal: self.normal,
-            u: self.u,
-            v: self.v,
-            half_u: self.half_u_m,
-            half_v: self.half_v_m,
-            surface: Surface::Clutter,
-        }
-    }
-
-    /// Distance of `p` from the plane (m) when `p` lies within
-    /// `tolerance_m` of it and inside its extent grown by `tolerance_m`.
-    pub fn distance_if_on(&self, p: &Point3<f64>, tolerance_m: f64) -> Option<f64> {
-        let d = (self.normal.dot(&p.coords) - self.offset_m).abs();
-        let r = p - self.centre;
-        (d <= tolerance_m
-            && r.dot(&self.u).abs() <= self.half_u_m + tolerance_m
-            && r.dot(&self.v).abs() <= self.half_v_m + tolerance_m)
-            .then_some(d)
-    }
-}
-
-/// The cube of `DriveWorld::CubeRoom`.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct CubeTruth {
-    /// The cube's frame (origin at its centre, axes along its edges, z up) in the world.
-    pub world_from_cube: Isometry3<f64>,
-    /// Edge length (m).
-    pub side_m: f64,
-}
-
-/// The corridor of `DriveWorld::Corridor`.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct CorridorTruth {
-    /// Distance between the side walls (m).
-    pub width_m: f64,
-    /// A point on the floor, on the centre line, at the first end wall (world, m).
-    pub origin: [f64; 3],
-    /// Unit vector along the corridor (world).
-    pub axis: [f64; 3],
 }
 
 /// An oriented box the lidars must stay out of.
