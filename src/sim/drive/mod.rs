@@ -55,7 +55,10 @@ pub use world::{
     DriveWorld, CORRIDOR_HEIGHT_M, CORRIDOR_LENGTH_M, CORRIDOR_WIDTH_LIMITS_M, CUBE_CENTRE_XY_M,
     CUBE_ROOM_SIZE_M, CUBE_SIDE_M, CUBE_YAW_RAD, DEFAULT_CORRIDOR_WIDTH_M,
 };
-pub use write::{drive_truth_to_json, read_drive_truth, write_drive_dir};
+pub use write::{
+    drive_truth_to_json, read_drive_truth, write_drive_dir, ACQUISITION_FILE, DRIVE_TRUTH_FILE,
+    POSITIONING_FILE, ROUGH_FILE, TRAJECTORY_FILE, TRAJECTORY_TRUTH_FILE,
+};
 
 use crate::scan::{Scan, SensorRole};
 use crate::sim::{paper_rough_error, paper_truth_pose, perturbed, SensorModel};
@@ -70,6 +73,7 @@ pub const PASS_GAP_S: f64 = 1.0;
 /// What to drive through and how.
 #[derive(Debug, Clone, PartialEq)]
 pub struct DriveConfig {
+    /// The world driven through; its path comes with it (`PlatformPath::for_world`).
     pub world: DriveWorld,
     /// Seed of the range noise and the trajectory error.
     pub seed: u64,

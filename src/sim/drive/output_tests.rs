@@ -4,10 +4,6 @@
 use nalgebra::Isometry3;
 
 use super::tests::{exact, iso_close, short};
-use super::write::{
-    ACQUISITION_FILE, DRIVE_TRUTH_FILE, POSITIONING_FILE, ROUGH_FILE, TRAJECTORY_FILE,
-    TRAJECTORY_TRUTH_FILE,
-};
 use super::*;
 use crate::scan::json::to_json_string;
 

@@ -14,7 +14,17 @@ use crate::sim::POSITIONING_HEIGHT_M;
 use crate::trajectory::Trajectory;
 use crate::{Error, Result};
 
-/// Half sides of the loop around the cube (m, along world x and y).
+/// Half sides of the loop around the cube (m, along world x and y): its
+/// legs pass 2.4 and 2.0 m from the cube's centre, its corners 2.8 m.
+///
+/// Why straight legs and not a circle: the acquisition lidar's scan plane
+/// (1.3 m up, pitched 30°) meets the floor 1.92 m ahead of `P` and the
+/// cube's top (1 m) 0.19 m ahead, while its sideways beams are level at
+/// 1.3 m, over the cube. On a circle the cube stays abeam and is never
+/// swept; on a leg it starts ahead-left, so the plane sweeps through it:
+/// each leg sees the face towards the oncoming platform, the face towards
+/// the path and the top (some 900–2000 hits per vertical face and pass),
+/// and each vertical face is seen on two legs per loop from headings 90° apart.
 pub const LOOP_HALF_SIDES_M: [f64; 2] = [2.4, 2.0];
 /// Corner radius of the loop (m).
 pub const LOOP_CORNER_RADIUS_M: f64 = 0.8;
