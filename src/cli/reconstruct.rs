@@ -145,6 +145,17 @@ fn mm(v: f64) -> String {
 
 fn print_report(report: &DriveReport) {
     println!("clock offset used: {:+.1} ms", report.time_offset_s * 1e3);
+    if let Some(curve) = &report.time_offset_curve {
+        let pts: Vec<String> = curve
+            .points
+            .iter()
+            .map(|p| format!("{:+.1} ms {:.3}", p.delta * 1e3, p.residual_m2 * 1e6))
+            .collect();
+        println!(
+            "  crispness against the offset (mean squared residual, mm²): {}",
+            pts.join(", ")
+        );
+    }
     println!();
     let header: Vec<String> = report
         .candidates

@@ -14,6 +14,21 @@ use dual_lidar_calib::sim::{
 /// Arguments of `simulate`.
 #[derive(Debug, clap::Args)]
 pub struct SimulateArgs {
+    /// Simulate a drive instead of static placements: the rig looping round a
+    /// 1 m cube in a room, or along a 2.2 m corridor; writes the scans, the
+    /// trajectory (TUM), rough.json and drive_truth.json into --out.
+    #[arg(long, value_enum)]
+    pub drive: Option<DriveKind>,
+    /// With --drive: the acquisition clock's offset against the trajectory (ms).
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    pub clock_offset_ms: f64,
+    /// With --drive: write the trajectory with a good 2D SLAM's error
+    /// (2 mm/√s drift, 3 mm jitter) instead of the truth.
+    #[arg(long)]
+    pub slam_noise: bool,
+    /// With --drive: its length (s; default the world's whole drive).
+    #[arg(long)]
+    pub duration: Option<f64>,
     /// Output directory (created if needed).
     #[arg(long)]
     pub out: PathBuf,
@@ -164,7 +179,51 @@ impl SimulateArgs {
 }
 
 /// Runs the simulator, writes the directory and prints a summary.
+/// The drives `simulate --drive` knows.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum DriveKind {
+    CubeRoom,
+    Corridor,
+}
+
+fn run_drive(args: &SimulateArgs, kind: DriveKind) -> anyhow::Result<()> {
+    use dual_lidar_calib::sim::drive::{
+        simulate_drive, write_drive_dir, DriveConfig, TrajectoryNoise,
+    };
+    let mut config = match kind {
+        DriveKind::CubeRoom => DriveConfig::cube_room(),
+        DriveKind::Corridor => DriveConfig::corridor(),
+    };
+    config.seed = args.seed;
+    config.noise = !args.noise_free;
+    config.acquisition_clock_offset_s = args.clock_offset_ms * 1e-3;
+    config.trajectory_noise = args.slam_noise.then(TrajectoryNoise::typical);
+    config.duration_s = args.duration;
+    let started = Instant::now();
+    let drive = simulate_drive(&config).context("drive simulation failed")?;
+    let elapsed = started.elapsed();
+    write_drive_dir(&args.out, &drive)
+        .with_context(|| format!("writing the drive to {}", args.out.display()))?;
+    let (t0, t1) = drive.trajectory_truth.span_s();
+    println!(
+        "simulated a {:?} drive: {:.1} s, {} positioning + {} acquisition scans, in {:.0} ms",
+        kind,
+        t1 - t0,
+        drive.positioning.frames.len(),
+        drive.acquisition.frames.len(),
+        elapsed.as_secs_f64() * 1e3
+    );
+    println!(
+        "wrote {} (positioning.json, acquisition.json, trajectory.tum, rough.json, drive_truth.json)",
+        args.out.display()
+    );
+    Ok(())
+}
+
 pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
+    if let Some(kind) = args.drive {
+        return run_drive(&args, kind);
+    }
     let realism = args.realism()?;
     let config = SimConfig {
         seed: args.seed,

@@ -165,10 +165,27 @@ pub fn analyse_drive(
             Some(fit) => {
                 recon.time_offset_s += fit.minimum_at;
                 notes.push(format!(
-                    "clock offset estimated: the acquisition stamps {:+.1} ± {:.1} ms against the trajectory's",
+                    "clock offset estimated: the acquisition stamps {:+.1} ms against the \
+                     trajectory's (± {:.1} ms from the curvature, points taken as independent: \
+                     a lower bound; simulated drives land within 3 ms)",
                     recon.time_offset_s * 1e3,
                     fit.sigma * 1e3
                 ));
+                // Driving straight, a clock offset moves every point along the
+                // heading as an error of x does: only turns tell them apart.
+                let speed = mean_speed_mps(&data.trajectory);
+                if let (Some(s), true) = (last.sigma, speed > 0.05) {
+                    if s[0] > 0.0 {
+                        notes.push(format!(
+                            "the clock offset trades off against x at this drive's {:.2} m/s: the \
+                             calibration's σx {:.1} mm is {:.0} ms of offset on a straight run; \
+                             trust the offset only as far as the drive turns",
+                            speed,
+                            s[0] * 1e3,
+                            s[0] / speed * 1e3
+                        ));
+                    }
+                }
             }
             None => notes.push(format!(
                 "the clock offset could not be estimated (no clear minimum within ±{:.0} ms); \
@@ -180,6 +197,10 @@ pub fn analyse_drive(
         time_offset_curve = Some(curve);
     }
     sweep_settings.time_offset_s = recon.time_offset_s;
+    let mut planes = settings.planes;
+    if planes.viewpoint.is_none() {
+        planes.viewpoint = Some(mean_position(&data.trajectory));
+    }
     let mut reports = Vec::new();
     for (k, candidate) in candidates.iter().enumerate() {
         let stage = format!("reconstructing with the {} extrinsic", candidate.label);
@@ -216,7 +237,7 @@ pub fn analyse_drive(
             scans_outside: r.scans_outside,
             points: r.points,
             crispness: crispness(&r, MIN_VOXEL_POINTS),
-            planes: find_planes(&r, &settings.planes),
+            planes: find_planes(&r, &planes),
             cloud: r.cloud(),
             curves,
             section,
@@ -250,6 +271,30 @@ pub fn cut_section(
     );
     let width = corridor_width(&points);
     Some(SectionReport { cut, points, width })
+}
+
+/// The mean position of the trajectory's poses (m).
+fn mean_position(trajectory: &Trajectory) -> [f64; 3] {
+    let n = trajectory.len().max(1) as f64;
+    let sum = trajectory
+        .poses()
+        .iter()
+        .fold(nalgebra::Vector3::zeros(), |acc, p| {
+            acc + p.translation.vector
+        });
+    let m = sum / n;
+    [m.x, m.y, m.z]
+}
+
+/// The mean speed along the trajectory (m/s).
+pub fn mean_speed_mps(trajectory: &Trajectory) -> f64 {
+    let (t0, t1) = trajectory.span_s();
+    let length = super::section::trajectory_length_m(trajectory);
+    if t1 > t0 {
+        length / (t1 - t0)
+    } else {
+        0.0
+    }
 }
 
 fn coverage_notes(reports: &[CandidateReport], scans: usize) -> Vec<String> {

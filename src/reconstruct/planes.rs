@@ -24,6 +24,9 @@ pub struct PlaneSettings {
     pub min_voxels: usize,
     /// A pass counts towards the separation with at least this many points.
     pub min_pass_points: u64,
+    /// Normals are turned to face this point (world, m; the trajectory's
+    /// centroid), or up when `None`.
+    pub viewpoint: Option<[f64; 3]>,
 }
 
 impl Default for PlaneSettings {
@@ -33,6 +36,7 @@ impl Default for PlaneSettings {
             offset_tolerance_m: 0.08,
             min_voxels: 5,
             min_pass_points: 20,
+            viewpoint: None,
         }
     }
 }
@@ -69,9 +73,12 @@ pub struct PassSeparation {
 pub struct FoundPlane {
     pub plane: Plane,
     pub kind: PlaneKind,
-    /// RMS distance of its points to the plane (m), over its voxels
-    /// (voxels far thicker than the plane's median, such as edges, left out).
+    /// RMS distance of its points to the plane (m), robust: the median over
+    /// its voxels of their mean squared distance to the plane, so voxels
+    /// shared with a neighbouring surface (edges, corners) do not count.
     pub thickness_m: f64,
+    /// The same over all its points (m): edges and clutter touching it included.
+    pub rms_all_m: f64,
     pub centroid_m: [f64; 3],
     pub points: u64,
     pub voxels: usize,
@@ -208,12 +215,30 @@ fn finish(
         .fold(VoxelMoments::default(), |acc, (_, c)| acc.merged(&c.all));
     let spread = moments.spread()?;
     let centroid = moments.mean()?;
-    let plane = Plane::through(Unit::new_normalize(spread.normal), &centroid);
+    let mut normal = spread.normal;
+    // Facing the viewpoint (the trajectory), or up when there is none.
+    let towards = settings
+        .viewpoint
+        .map_or(Vector3::z(), |v| Vector3::from(v) - centroid.coords);
+    if normal.dot(&towards) < 0.0 {
+        normal = -normal;
+    }
+    let plane = Plane::through(Unit::new_normalize(normal), &centroid);
+    let mut per_voxel: Vec<f64> = kept
+        .iter()
+        .filter_map(|(_, c)| mean_square_distance(&c.all, &plane))
+        .collect();
+    per_voxel.sort_by(f64::total_cmp);
     let voxel = reconstruction.settings().voxel_m;
     Some(FoundPlane {
         kind: kind_of(&plane, &centroid),
         separation: separation(&kept, &plane, settings.min_pass_points),
-        thickness_m: spread.thickness_m(),
+        thickness_m: per_voxel
+            .get(per_voxel.len() / 2)
+            .copied()
+            .unwrap_or(0.0)
+            .sqrt(),
+        rms_all_m: spread.thickness_m(),
         centroid_m: [centroid.x, centroid.y, centroid.z],
         points: moments.n,
         voxels: kept.len(),

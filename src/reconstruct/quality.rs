@@ -35,9 +35,13 @@ pub struct Crispness {
     /// surfaces share a voxel, do not move it.
     pub median_thickness_m: f64,
     /// The squared distance of a point to its voxel's plane, averaged over
-    /// points (m²): the cost whose curvature the sweeps read.
+    /// every point in voxels of 3 or more (m²), patch or not: the cost the
+    /// sweeps minimise. Unlike the means above it is taken over the same
+    /// points whatever the extrinsic, so its minimum is not moved by voxels
+    /// passing in and out of the patch test.
     pub residual_per_point_m2: f64,
-    /// Voxels that counted, and the points in them.
+    /// Voxels that held a patch of surface (the means and the median), and
+    /// the points behind `residual_per_point_m2`.
     pub voxels: usize,
     pub points: u64,
 }
@@ -49,16 +53,14 @@ pub fn crispness(reconstruction: &Reconstruction, min_points: u64) -> Option<Cri
     let mut lambdas = Vec::new();
     let (mut weighted, mut points) = (0.0, 0u64);
     for (_, m) in reconstruction.voxels() {
-        if m.n < min_points.max(3) {
-            continue;
-        }
-        let Some(spread) = m.spread().filter(|s| s.is_patch(extent)) else {
+        let Some(spread) = m.spread() else {
             continue;
         };
-        let l = spread.lambda_m2[0];
-        lambdas.push(l);
-        weighted += l * m.n as f64;
+        weighted += spread.lambda_m2[0] * m.n as f64;
         points += m.n;
+        if m.n >= min_points.max(3) && spread.is_patch(extent) {
+            lambdas.push(spread.lambda_m2[0]);
+        }
     }
     if lambdas.is_empty() {
         return None;

@@ -11,8 +11,8 @@ use std::sync::Mutex;
 
 use nalgebra::Isometry3;
 
-use super::quality::{crispness, MIN_VOXEL_POINTS};
-use super::{reconstruct, ReconstructSettings};
+use super::quality::{MIN_VOXEL_POINTS, PATCH_EXTENT};
+use super::{reconstruct, ReconstructSettings, Reconstruction, VoxelKey};
 use crate::geometry::Pose;
 use crate::scan::ScanFrame;
 use crate::trajectory::Trajectory;
@@ -142,6 +142,41 @@ pub struct SweepInput<'a> {
     pub settings: ReconstructSettings,
 }
 
+/// The voxels a sweep measures: thin patches of surface in the reconstruction
+/// at the sweep's centre (edges, corners and single scan lines left out).
+/// The grid is fixed in the world, so every perturbation is measured over
+/// the same places, and voxels passing in and out of a test cannot move the minimum.
+pub fn reference_voxels(r: &Reconstruction) -> std::collections::HashSet<VoxelKey> {
+    let extent = PATCH_EXTENT * r.settings().voxel_m;
+    r.voxels()
+        .filter(|(_, m)| m.n >= MIN_VOXEL_POINTS)
+        .filter_map(|(k, m)| {
+            let s = m.spread()?;
+            (s.is_patch(extent) && s.lambda_m2[0] <= 0.1 * s.lambda_m2[1]).then_some(*k)
+        })
+        .collect()
+}
+
+/// The mean squared distance of a point to its voxel's plane over the voxels
+/// `keys` (m²), the mean of their plane variances, and their points.
+fn masked(
+    r: &Reconstruction,
+    keys: &std::collections::HashSet<VoxelKey>,
+) -> Option<(f64, f64, u64)> {
+    let (mut weighted, mut sum, mut count, mut points) = (0.0, 0.0, 0usize, 0u64);
+    for key in keys {
+        let Some(cell) = r.quality_cell(key) else {
+            continue;
+        };
+        let Some(s) = cell.all.spread() else { continue };
+        weighted += s.lambda_m2[0] * cell.all.n as f64;
+        sum += s.lambda_m2[0];
+        count += 1;
+        points += cell.all.n;
+    }
+    (points > 0).then(|| (weighted / points as f64, sum / count as f64, points))
+}
+
 /// Evaluates every `(axis, delta)` job, in parallel; `progress` gets the fraction done.
 pub fn evaluate(
     input: &SweepInput<'_>,
@@ -152,6 +187,23 @@ pub fn evaluate(
     let mut settings = input.settings;
     settings.display_voxel_m = None;
     settings.validate()?;
+    let centre = reconstruct(
+        input.frames,
+        input.trajectory,
+        &input.positioning_from_acquisition,
+        &settings,
+        cancel,
+        &mut |_| {},
+    )?;
+    let keys = reference_voxels(&centre);
+    if keys.is_empty() {
+        return Err(Error::InvalidInput(
+            "no voxel of the reconstruction holds a thin patch of surface to measure \
+             (does the trajectory cover the acquisition scans?)"
+                .into(),
+        ));
+    }
+    let keys = &keys;
     let next = AtomicUsize::new(0);
     let done = AtomicUsize::new(0);
     let results: Mutex<Vec<Option<Result<CurvePoint>>>> =
@@ -182,18 +234,16 @@ pub fn evaluate(
                     &mut |_| {},
                 )
                 .and_then(|r| {
-                    crispness(&r, MIN_VOXEL_POINTS)
-                        .map(|c| CurvePoint {
+                    masked(&r, keys)
+                        .map(|(residual_m2, mean_plane_variance_m2, points)| CurvePoint {
                             delta,
-                            residual_m2: c.residual_per_point_m2,
-                            mean_plane_variance_m2: c.mean_plane_variance_m2,
-                            points: c.points,
+                            residual_m2,
+                            mean_plane_variance_m2,
+                            points,
                         })
                         .ok_or_else(|| {
                             Error::InvalidInput(
-                                "no voxel of the reconstruction holds a surface patch \
-                                     (does the trajectory cover the acquisition scans?)"
-                                    .into(),
+                                "the perturbed reconstruction left every measured voxel".into(),
                             )
                         })
                 });
@@ -260,45 +310,97 @@ pub fn fit_parabola(points: &[CurvePoint]) -> Option<CurveFit> {
     })
 }
 
-/// The six perturbation curves around `input.positioning_from_acquisition`.
+/// One axis swept by ±`half` in `steps` points around `centre` (from the
+/// input's extrinsic and offset), measured over the voxels thin at that
+/// centre; then re-centred on the fitted minimum and swept again, up to
+/// `rounds` times, until the minimum stays within 5 % of `half` (a sweep
+/// measured at a wrong centre is drawn towards it). Deltas are from the input.
+#[allow(clippy::too_many_arguments)]
+pub fn sweep_axis(
+    input: &SweepInput<'_>,
+    axis: SweepAxis,
+    mut centre: f64,
+    half: f64,
+    steps: usize,
+    rounds: usize,
+    cancel: Option<&AtomicBool>,
+    progress: &(dyn Fn(f64) + Sync),
+) -> Result<Curve> {
+    let mut curve = Curve {
+        axis,
+        points: Vec::new(),
+        fit: None,
+    };
+    let rounds = rounds.max(1);
+    for round in 0..rounds {
+        let shifted = match axis {
+            SweepAxis::TimeOffset => SweepInput {
+                settings: ReconstructSettings {
+                    time_offset_s: input.settings.time_offset_s + centre,
+                    ..input.settings
+                },
+                ..*input
+            },
+            _ => SweepInput {
+                positioning_from_acquisition: axis
+                    .perturbed(&input.positioning_from_acquisition, centre),
+                ..*input
+            },
+        };
+        let jobs: Vec<(SweepAxis, f64)> = symmetric(half, steps)
+            .into_iter()
+            .map(|d| (axis, d))
+            .collect();
+        let from = round as f64 / rounds as f64;
+        let mut points = evaluate(&shifted, &jobs, cancel, &|f| {
+            progress(from + f / rounds as f64)
+        })?;
+        for p in &mut points {
+            p.delta += centre;
+        }
+        let fit = fit_parabola(&points);
+        curve = Curve { axis, points, fit };
+        let Some(fit) = fit else { break };
+        let moved = fit.minimum_at - centre;
+        centre = fit.minimum_at;
+        if moved.abs() < 0.05 * half {
+            break;
+        }
+    }
+    progress(1.0);
+    Ok(curve)
+}
+
+/// The six perturbation curves around `input.positioning_from_acquisition`
+/// (each re-centred up to twice on its own minimum).
 pub fn perturbation_curves(
     input: &SweepInput<'_>,
     steps: &SweepSteps,
     cancel: Option<&AtomicBool>,
     progress: &(dyn Fn(f64) + Sync),
 ) -> Result<Vec<Curve>> {
-    let mut jobs = Vec::new();
-    for axis in SweepAxis::EXTRINSIC {
-        let half = if axis.is_rotation() {
-            steps.rotation_rad
-        } else {
-            steps.translation_m
-        };
-        jobs.extend(symmetric(half, steps.steps).into_iter().map(|d| (axis, d)));
-    }
-    let points = evaluate(input, &jobs, cancel, progress)?;
-    Ok(SweepAxis::EXTRINSIC
-        .iter()
-        .map(|&axis| {
-            let pts: Vec<CurvePoint> = jobs
-                .iter()
-                .zip(&points)
-                .filter(|(j, _)| j.0 == axis)
-                .map(|(_, p)| *p)
-                .collect();
-            Curve {
-                axis,
-                fit: fit_parabola(&pts),
-                points: pts,
-            }
+    let axes = SweepAxis::EXTRINSIC;
+    axes.iter()
+        .enumerate()
+        .map(|(k, &axis)| {
+            let half = if axis.is_rotation() {
+                steps.rotation_rad
+            } else {
+                steps.translation_m
+            };
+            sweep_axis(input, axis, 0.0, half, steps.steps, 1, cancel, &|f| {
+                progress((k as f64 + f) / axes.len() as f64)
+            })
         })
-        .collect())
+        .collect()
 }
 
 /// The acquisition clock's offset against the trajectory (added to
-/// `input.settings.time_offset_s`): a coarse sweep over ±`range_s`, then a
-/// fine one around its minimum. The curve returned is the fine one, its
-/// deltas from the settings' offset.
+/// `input.settings.time_offset_s`): a coarse sweep over ±`range_s`, then
+/// fine sweeps of ± one coarse step, each measured over the voxels that are
+/// thin at its own centre and re-centred on its minimum until it stays put
+/// (a sweep measured at a wrong centre is drawn towards it). The curve
+/// returned is the last fine one, its deltas from the settings' offset.
 pub fn estimate_time_offset(
     input: &SweepInput<'_>,
     range_s: f64,
@@ -311,24 +413,26 @@ pub fn estimate_time_offset(
             "the time-offset range must be a positive number of seconds".into(),
         ));
     }
-    let coarse_jobs: Vec<(SweepAxis, f64)> = symmetric(range_s, steps)
+    let jobs: Vec<(SweepAxis, f64)> = symmetric(range_s, steps)
         .into_iter()
         .map(|d| (SweepAxis::TimeOffset, d))
         .collect();
-    let coarse = evaluate(input, &coarse_jobs, cancel, &|f| progress(0.5 * f))?;
-    let best = coarse
+    let coarse = evaluate(input, &jobs, cancel, &|f| progress(0.3 * f))?;
+    let centre = coarse
         .iter()
         .min_by(|p, q| p.residual_m2.total_cmp(&q.residual_m2))
         .map_or(0.0, |p| p.delta);
     let step = 2.0 * range_s / (steps.max(3) - 1) as f64;
-    let fine_jobs: Vec<(SweepAxis, f64)> = symmetric(step, 9)
-        .into_iter()
-        .map(|d| (SweepAxis::TimeOffset, best + d))
-        .collect();
-    let fine = evaluate(input, &fine_jobs, cancel, &|f| progress(0.5 + 0.5 * f))?;
-    Ok(Curve {
-        axis: SweepAxis::TimeOffset,
-        fit: fit_parabola(&fine),
-        points: fine,
-    })
+    let curve = sweep_axis(
+        input,
+        SweepAxis::TimeOffset,
+        centre,
+        step,
+        9,
+        8,
+        cancel,
+        &|f| progress(0.3 + 0.7 * f),
+    )?;
+    progress(1.0);
+    Ok(curve)
 }

@@ -1,0 +1,371 @@
+//! Issue 11's acceptance on simulated drives with known truth: the rig
+//! calibrated from the bundled sample placements (by the CLI's `solve`),
+//! then driven round a 1 m cube and along a 2.2 m corridor
+//! (`sim::drive`, every beam at its own time), reconstructed by the one
+//! entry point (`reconstruct::files::analyse_drive_files`) and the CLI.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::sync::OnceLock;
+
+use dual_lidar_calib::reconstruct::drive::{DriveReport, DriveSettings, SectionRequest};
+use dual_lidar_calib::reconstruct::files::{analyse_drive_files, DriveFiles};
+use dual_lidar_calib::reconstruct::planes::FoundPlane;
+use dual_lidar_calib::sim::drive::{
+    simulate_drive, write_drive_dir, DriveConfig, DriveTruth, TruthPlane,
+};
+use dual_lidar_calib::trajectory::spec::TrajectorySpec;
+
+const BIN: &str = env!("CARGO_BIN_EXE_dual-lidar-calib");
+
+/// A temporary directory kept for the whole test run.
+fn work() -> &'static Path {
+    static DIR: OnceLock<tempfile::TempDir> = OnceLock::new();
+    DIR.get_or_init(|| tempfile::tempdir().unwrap()).path()
+}
+
+/// The result file of `solve` on the three sample placements (the paper's rig).
+fn calibration() -> &'static PathBuf {
+    static PATH: OnceLock<PathBuf> = OnceLock::new();
+    PATH.get_or_init(|| {
+        let sample = Path::new(env!("CARGO_MANIFEST_DIR")).join("sample_scans/paper");
+        let out = work().join("calibration.json");
+        let status = Command::new(BIN)
+            .arg("solve")
+            .args((1..=3).map(|k| sample.join(format!("placement_{k}"))))
+            .arg("--rough")
+            .arg(sample.join("rough.json"))
+            .arg("--out")
+            .arg(&out)
+            .output()
+            .unwrap();
+        assert!(
+            status.status.success(),
+            "{}",
+            String::from_utf8_lossy(&status.stderr)
+        );
+        out
+    })
+}
+
+/// A drive written to its directory once per test run.
+fn drive_dir(name: &str, config: &DriveConfig) -> (PathBuf, DriveTruth) {
+    let dir = work().join(name);
+    let drive = simulate_drive(config).unwrap();
+    write_drive_dir(&dir, &drive).unwrap();
+    (dir, drive.truth)
+}
+
+fn files(dir: &Path, trajectory: TrajectorySpec) -> DriveFiles {
+    DriveFiles {
+        acquisition: dir.join("acquisition.json"),
+        positioning: Some(dir.join("positioning.json")),
+        trajectory,
+        calibration: calibration().clone(),
+    }
+}
+
+fn analyse(files: &DriveFiles, settings: &DriveSettings) -> DriveReport {
+    analyse_drive_files(files, settings, None, &|_, _| {})
+        .unwrap()
+        .report
+}
+
+/// The plane found for a truth plane: normal within 5°, offset within 5 cm.
+fn found<'a>(planes: &'a [FoundPlane], truth: &TruthPlane) -> Option<&'a FoundPlane> {
+    planes.iter().find(|p| {
+        let n = p.plane.normal.into_inner();
+        let c = nalgebra::Point3::from(p.centroid_m);
+        n.dot(&truth.normal).abs() > 5f64.to_radians().cos()
+            && (truth.normal.dot(&c.coords) - truth.offset_m).abs() < 0.05
+            && (c - truth.centre).norm() < 1.0
+    })
+}
+
+fn cube() -> &'static (PathBuf, DriveTruth, DriveReport) {
+    static CUBE: OnceLock<(PathBuf, DriveTruth, DriveReport)> = OnceLock::new();
+    CUBE.get_or_init(|| {
+        let (dir, truth) = drive_dir("cube", &DriveConfig::cube_room());
+        let report = analyse(
+            &files(&dir, TrajectorySpec::Tum(dir.join("trajectory.tum"))),
+            &DriveSettings::default(),
+        );
+        (dir, truth, report)
+    })
+}
+
+#[test]
+fn cube_faces_come_out_single_with_the_calibration_and_doubled_with_the_rough_pose() {
+    let (_, truth, report) = cube();
+    let [rough, calibrated] = [&report.candidates[0], &report.candidates[1]];
+    assert_eq!(
+        (
+            rough.candidate.label.as_str(),
+            calibrated.candidate.label.as_str()
+        ),
+        ("rough", "calibrated")
+    );
+    let (mut checked, mut doubled) = (0, 0);
+    for name in ["cube +x", "cube -x", "cube +y", "cube -y"] {
+        let t = &truth.planes[truth.plane_named(name).unwrap()];
+        let Some(good) = found(&calibrated.planes, t) else {
+            panic!("{name} not found with the calibrated extrinsic");
+        };
+        let sep = good.separation.expect("seen in two passes");
+        eprintln!(
+            "{name}: calibrated thickness {:.2} mm (noise alone {:.2} mm), passes {:.2} mm apart; rough: {}",
+            good.thickness_m * 1e3,
+            t.noise_rms_m * 1e3,
+            sep.median_m * 1e3,
+            found(&rough.planes, t).map_or("not found as one plane".into(), |p| format!(
+                "thickness {:.2} mm, passes {} mm apart",
+                p.thickness_m * 1e3,
+                p.separation.map_or("-".into(), |s| format!("{:.2}", s.median_m * 1e3))
+            ))
+        );
+        // The paper's figure: faces separate by at most 7 mm.
+        assert!(sep.median_m <= 0.007, "{name}: {sep:?}");
+        // Thickness within 20 % of what the range noise alone gives.
+        assert!(
+            (good.thickness_m / t.noise_rms_m - 1.0).abs() <= 0.2,
+            "{name}: {} against {}",
+            good.thickness_m,
+            t.noise_rms_m
+        );
+        // The rough pose doubles it (or tears it apart).
+        let bad_sep = found(&rough.planes, t).map_or(f64::INFINITY, |p| {
+            p.separation.map_or(f64::INFINITY, |s| s.median_m)
+        });
+        if bad_sep > 0.012 && bad_sep > 2.0 * sep.median_m {
+            doubled += 1;
+        }
+        checked += 1;
+    }
+    assert_eq!(checked, 4);
+    // Which faces a pose error doubles depends on the headings they are seen
+    // from; the paper's rough error doubles at least two of the four.
+    assert!(
+        doubled >= 2,
+        "only {doubled} faces doubled with the rough pose"
+    );
+    let (r, c) = (rough.crispness.unwrap(), calibrated.crispness.unwrap());
+    assert!(
+        c.median_thickness_m < 0.8 * r.median_thickness_m,
+        "{r:?} {c:?}"
+    );
+    assert!(
+        report
+            .notes
+            .iter()
+            .any(|n| n.contains("calibrated extrinsic is crisper")),
+        "{:?}",
+        report.notes
+    );
+    assert_eq!(calibrated.scans_placed, 600);
+    assert!(!calibrated.cloud.is_empty());
+}
+
+#[test]
+fn the_corridor_is_measured_within_a_quarter_of_a_percent() {
+    let (dir, truth) = drive_dir("corridor", &DriveConfig::corridor());
+    let width = truth.corridor.as_ref().unwrap().width_m;
+    // Cut where no door or pillar is within 0.6 m along the corridor.
+    let features: Vec<f64> = truth
+        .planes
+        .iter()
+        .filter(|p| p.name.contains("door") || p.name.contains("pillar"))
+        .map(|p| p.centre.x)
+        .collect();
+    let mut measured = 0;
+    for distance_m in [1.3, 7.8, 14.3, 21.5] {
+        let settings = DriveSettings {
+            section: Some(SectionRequest {
+                distance_m,
+                half_width_m: 0.25,
+            }),
+            ..DriveSettings::default()
+        };
+        let report = analyse(
+            &files(&dir, TrajectorySpec::Tum(dir.join("trajectory.tum"))),
+            &settings,
+        );
+        let c = report.candidates.last().unwrap();
+        let s = c.section.as_ref().unwrap();
+        let x = s.cut.origin_m[0];
+        if features.iter().any(|f| (f - x).abs() < 0.6) {
+            continue;
+        }
+        let w = s.width.as_ref().unwrap();
+        eprintln!(
+            "cut at x = {x:.2} m: width {:.2} ± {:.2} mm",
+            w.width_m * 1e3,
+            w.sigma_m * 1e3
+        );
+        assert!(((w.width_m - width) / width).abs() < 0.0025, "{w:?}");
+        measured += 1;
+    }
+    assert!(
+        measured >= 3,
+        "only {measured} cuts clear of doors and pillars"
+    );
+}
+
+#[test]
+fn the_clock_offset_is_estimated() {
+    let config = DriveConfig {
+        acquisition_clock_offset_s: 0.015,
+        duration_s: Some(33.0),
+        ..DriveConfig::cube_room()
+    };
+    let (dir, _) = drive_dir("cube_clock", &config);
+    let settings = DriveSettings {
+        time_offset_range_s: Some(0.05),
+        sweep_stride: 2,
+        ..DriveSettings::default()
+    };
+    let report = analyse(
+        &files(&dir, TrajectorySpec::Tum(dir.join("trajectory.tum"))),
+        &settings,
+    );
+    eprintln!(
+        "clock offset {:.2} ms; {:?}",
+        report.time_offset_s * 1e3,
+        report.notes
+    );
+    // A's stamps run 15 ms ahead: the pose is looked up 15 ms earlier.
+    assert!(
+        (report.time_offset_s + 0.015).abs() < 0.003,
+        "{}",
+        report.time_offset_s
+    );
+    assert!(report
+        .notes
+        .iter()
+        .any(|n| n.contains("clock offset estimated")));
+    assert!(report
+        .notes
+        .iter()
+        .any(|n| n.contains("trades off against x")));
+}
+
+#[test]
+fn perturbation_curves_have_their_minimum_at_the_calibration() {
+    let (dir, _, _) = cube();
+    let settings = DriveSettings {
+        curves: Some(Default::default()),
+        sweep_stride: 2,
+        ..DriveSettings::default()
+    };
+    let report = analyse(
+        &files(dir, TrajectorySpec::Tum(dir.join("trajectory.tum"))),
+        &settings,
+    );
+    let c = report.candidates.last().unwrap();
+    assert_eq!(c.curves.len(), 6);
+    let sigma = c.candidate.sigma.unwrap();
+    for (k, curve) in c.curves.iter().enumerate() {
+        eprintln!("{}: {:?}", curve.axis.name(), curve.fit);
+        if let Some(fit) = curve.fit {
+            // Within 3σ of the calibration's own total sigma (z is held by the
+            // level calibration: its sigma is the rough pose's prior).
+            assert!(
+                fit.minimum_at.abs() <= 3.0 * sigma[k].max(fit.sigma),
+                "{:?} {:?}",
+                curve.axis,
+                fit
+            );
+            assert!(fit.curvature > 0.0 && fit.sigma > 0.0);
+        }
+    }
+    // Turning drives fix x, y and the three angles.
+    for k in [0usize, 1, 3, 4, 5] {
+        assert!(c.curves[k].fit.is_some(), "{:?}", c.curves[k]);
+    }
+}
+
+#[test]
+fn the_scan_matcher_trajectory_reconstructs_the_cube_almost_as_crisply() {
+    let (dir, _, tum) = cube();
+    let icp = analyse(&files(dir, TrajectorySpec::Icp), &DriveSettings::default());
+    let (a, b) = (
+        tum.candidates[1].crispness.unwrap(),
+        icp.candidates[1].crispness.unwrap(),
+    );
+    eprintln!(
+        "median thickness: TUM {:.2} mm, scan matcher {:.2} mm",
+        a.median_thickness_m * 1e3,
+        b.median_thickness_m * 1e3
+    );
+    assert!(
+        b.median_thickness_m < 1.5 * a.median_thickness_m,
+        "{a:?} {b:?}"
+    );
+    assert_eq!(icp.candidates[1].scans_placed, 600);
+}
+
+#[test]
+fn the_cli_prints_the_measures_and_writes_the_cloud() {
+    let (dir, _, _) = cube();
+    let ply = work().join("cloud.ply");
+    let pcd = work().join("rough.pcd");
+    let out = Command::new(BIN)
+        .arg("reconstruct")
+        .arg("--acquisition")
+        .arg(dir.join("acquisition.json"))
+        .arg("--trajectory")
+        .arg(dir.join("trajectory.tum"))
+        .arg("--calibration")
+        .arg(calibration())
+        .arg("--out")
+        .arg(&ply)
+        .arg("--out-rough")
+        .arg(&pcd)
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{stdout}{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    for needle in [
+        "median local thickness (mm)",
+        "pass separation",
+        "calibrated extrinsic is crisper",
+        "wrote",
+    ] {
+        assert!(stdout.contains(needle), "{needle} missing in\n{stdout}");
+    }
+    let text = std::fs::read_to_string(&ply).unwrap();
+    let n: usize = text
+        .lines()
+        .find_map(|l| l.strip_prefix("element vertex "))
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert!(n > 10_000);
+    assert_eq!(
+        text.split("end_header\n").nth(1).unwrap().lines().count(),
+        n
+    );
+    assert!(std::fs::read_to_string(&pcd)
+        .unwrap()
+        .contains("FIELDS x y z thickness rgb"));
+    // Bad input: one line naming the file, nothing written.
+    let missing = work().join("nope.tum");
+    let bad = Command::new(BIN)
+        .arg("reconstruct")
+        .arg("--acquisition")
+        .arg(dir.join("acquisition.json"))
+        .arg("--trajectory")
+        .arg(&missing)
+        .arg("--calibration")
+        .arg(calibration())
+        .arg("--out")
+        .arg(work().join("never.ply"))
+        .output()
+        .unwrap();
+    assert!(!bad.status.success());
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("nope.tum"));
+    assert!(!work().join("never.ply").exists());
+}
