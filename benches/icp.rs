@@ -70,6 +70,7 @@ fn frames(duration_s: f64, rate_hz: f64) -> Vec<ScanFrame> {
                 range_max_m: 20.0,
                 ranges_m,
                 intensities: None,
+                time_increment_s: None,
             }
         })
         .collect()

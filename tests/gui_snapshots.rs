@@ -25,6 +25,7 @@ fn solved(size: [f32; 2], dark: bool) -> Harness<'static, App> {
         show_frame_time: false,
         bag: None,
         live: None,
+        drive: None,
     };
     let mut h = Harness::builder().with_size(size).wgpu().build_ui_state(
         move |ui, app: &mut App| {

@@ -31,6 +31,13 @@ pub struct GuiArgs {
     /// A live acquisition lidar to connect to.
     #[arg(long)]
     pub acquisition: Option<String>,
+    /// A drive directory (acquisition.json, trajectory.tum, positioning.json)
+    /// to reconstruct in the drive check window, with --calibration.
+    #[arg(long, requires = "calibration")]
+    pub drive: Option<PathBuf>,
+    /// The result file the drive is checked against (with --drive).
+    #[arg(long)]
+    pub calibration: Option<PathBuf>,
 }
 
 pub fn run(args: GuiArgs) -> anyhow::Result<()> {
@@ -49,5 +56,16 @@ pub fn run(args: GuiArgs) -> anyhow::Result<()> {
         bag: args.bag,
         live: (args.positioning.is_some() || args.acquisition.is_some())
             .then_some((args.positioning, args.acquisition)),
+        drive: args.drive.map(|dir| {
+            let positioning = dir.join("positioning.json");
+            dual_lidar_calib::reconstruct::files::DriveFiles {
+                acquisition: dir.join("acquisition.json"),
+                positioning: positioning.exists().then_some(positioning),
+                trajectory: dual_lidar_calib::trajectory::spec::TrajectorySpec::Tum(
+                    dir.join("trajectory.tum"),
+                ),
+                calibration: args.calibration.clone().unwrap_or_default(),
+            }
+        }),
     })
 }

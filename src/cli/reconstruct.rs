@@ -12,7 +12,7 @@ use dual_lidar_calib::reconstruct::drive::{
 };
 use dual_lidar_calib::reconstruct::export::write_cloud;
 use dual_lidar_calib::reconstruct::files::{analyse_drive_files, DriveFiles};
-use dual_lidar_calib::reconstruct::planes::PlaneKind;
+use dual_lidar_calib::reconstruct::planes::{most_separated, PlaneKind};
 use dual_lidar_calib::reconstruct::sweep::SweepSteps;
 use dual_lidar_calib::trajectory::spec::TrajectorySpec;
 
@@ -193,6 +193,9 @@ fn print_report(report: &DriveReport) {
         c.crispness
             .as_ref()
             .map_or("-".into(), |q| mm(q.median_thickness_m))
+    });
+    row("most doubled plane ≥ 0.3 m²: passes apart (mm)", &|c| {
+        most_separated(&c.planes, 0.3).map_or("-".into(), |(_, s)| mm(s.median_m))
     });
     row("voxels with a surface patch", &|c| {
         c.crispness

@@ -33,6 +33,8 @@ pub struct AppOptions {
     pub bag: Option<PathBuf>,
     /// Device URLs (positioning, acquisition) to connect to in the live window.
     pub live: Option<(Option<String>, Option<String>)>,
+    /// A drive to open in the drive check window and reconstruct at once.
+    pub drive: Option<crate::reconstruct::files::DriveFiles>,
 }
 
 /// Replies of the app's own jobs (dialogs, its settings file).
@@ -112,6 +114,17 @@ impl CalibApp {
                     acquisition,
                 },
             ));
+        }
+        if let Some(files) = options.drive {
+            app.panels.drive.open_with(&files);
+            if let Ok((files, settings)) = app.panels.drive.request() {
+                app.push(ModelCommand::Drive(
+                    crate::gui::command::DriveCommand::Run {
+                        files: Box::new(files),
+                        settings: Box::new(settings),
+                    },
+                ));
+            }
         }
         app.apply_queued();
         app

@@ -50,8 +50,8 @@ pub enum DialogPurpose {
 pub enum DriveCommand {
     /// Load the drive's files and reconstruct it with the rough and the calibrated extrinsic.
     Run {
-        files: crate::reconstruct::files::DriveFiles,
-        settings: crate::reconstruct::drive::DriveSettings,
+        files: Box<crate::reconstruct::files::DriveFiles>,
+        settings: Box<crate::reconstruct::drive::DriveSettings>,
     },
     /// Cut the section again, `distance_m` along the trajectory.
     Cut {

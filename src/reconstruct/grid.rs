@@ -49,9 +49,9 @@ pub fn key_of(p: &[f64; 3], size_m: f64) -> VoxelKey {
 pub fn neighbours(key: &VoxelKey) -> impl Iterator<Item = VoxelKey> + '_ {
     (-1..=1_i64).flat_map(move |dx| {
         (-1..=1_i64).flat_map(move |dy| {
-            (-1..=1_i64).filter_map(move |dz| {
-                (dx != 0 || dy != 0 || dz != 0).then(|| [key[0] + dx, key[1] + dy, key[2] + dz])
-            })
+            (-1..=1_i64)
+                .filter(move |&dz| dx != 0 || dy != 0 || dz != 0)
+                .map(move |dz| [key[0] + dx, key[1] + dy, key[2] + dz])
         })
     })
 }

@@ -181,7 +181,7 @@ pub fn find_planes(reconstruction: &Reconstruction, settings: &PlaneSettings) ->
             planes.push(found);
         }
     }
-    planes.sort_by(|a, b| b.points.cmp(&a.points));
+    planes.sort_by_key(|p| std::cmp::Reverse(p.points));
     planes
 }
 
@@ -292,4 +292,17 @@ fn separation(
         median_m: median(&mut spreads),
         noise_median_m: median(&mut noise),
     })
+}
+
+/// The plane of at least `min_area_m2` whose passes lie furthest apart:
+/// where a bad extrinsic doubles a surface, this is it.
+pub fn most_separated(
+    planes: &[FoundPlane],
+    min_area_m2: f64,
+) -> Option<(&FoundPlane, PassSeparation)> {
+    planes
+        .iter()
+        .filter(|p| p.area_m2 >= min_area_m2)
+        .filter_map(|p| p.separation.map(|s| (p, s)))
+        .max_by(|a, b| a.1.median_m.total_cmp(&b.1.median_m))
 }

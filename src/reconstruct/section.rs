@@ -151,6 +151,9 @@ pub struct WidthMeasure {
     pub right: WallFit,
 }
 
+/// Walls further from parallel than this (5°) are no corridor to measure.
+pub const MAX_WALL_ANGLE_RAD: f64 = 0.087_266_462_599_716_48;
+
 fn percentile(sorted: &[f64], q: f64) -> f64 {
     sorted[((sorted.len() - 1) as f64 * q).round() as usize]
 }
@@ -243,6 +246,12 @@ pub fn corridor_width(points: &[SectionPoint]) -> Result<WidthMeasure, String> {
         orient(right.plane.normal.into_inner()),
     );
     let angle_between_rad = nl.dot(&nr).clamp(-1.0, 1.0).acos();
+    if angle_between_rad > MAX_WALL_ANGLE_RAD {
+        return Err(format!(
+            "the walls either side are {:.1}° apart: no corridor at this cut",
+            angle_between_rad.to_degrees()
+        ));
+    }
     let mean = (nl + nr).normalize();
     // Each wall's point on the across axis (along = 0, z mid-band), and the
     // width along the mean normal between the two planes there.

@@ -290,9 +290,9 @@ mod tests {
         assert_eq!(before, vec![0.0, 0.001, 0.002, 0.003]);
         let mut ccw = cw.clone();
         ccw.normalise();
-        for i in 0..4 {
+        for (i, t) in before.iter().enumerate() {
             // Beam i of the clockwise frame is beam 3 - i now, measured at the same time.
-            assert!((ccw.beam_time_offset_s(3 - i) - before[i]).abs() < 1e-15);
+            assert!((ccw.beam_time_offset_s(3 - i) - t).abs() < 1e-15);
         }
         assert_eq!(frame(0.0, 0.1, vec![1.0; 3]).beam_time_offset_s(2), 0.0);
     }

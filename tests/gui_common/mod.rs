@@ -21,6 +21,7 @@ pub fn options(captures: Vec<PathBuf>) -> AppOptions {
         show_frame_time: false,
         bag: None,
         live: None,
+        drive: None,
     }
 }
 

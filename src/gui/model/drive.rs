@@ -103,6 +103,7 @@ impl Model {
     pub(super) fn apply_drive(&mut self, command: DriveCommand) {
         match command {
             DriveCommand::Run { files, settings } => {
+                let (files, settings) = (*files, *settings);
                 self.state.drive.settings = Some(settings.clone());
                 self.state.drive.message = None;
                 self.start_drive_job(DriveJobKind::Run, move |progress, cancel| {

@@ -17,6 +17,7 @@ use crate::gui::widgets::path_field;
 use crate::reconstruct::drive::{CandidateReport, DriveSettings, SectionRequest};
 use crate::reconstruct::export::{thickness_colour, THICKNESS_SCALE_M};
 use crate::reconstruct::files::{DriveFiles, DriveOutcome};
+use crate::reconstruct::planes::most_separated;
 use crate::reconstruct::sweep::SweepSteps;
 use crate::trajectory::spec::TrajectorySpec;
 
@@ -116,6 +117,25 @@ impl Default for DrivePanel {
 }
 
 impl DrivePanel {
+    /// Opens the window with the form filled from `files`.
+    pub fn open_with(&mut self, files: &DriveFiles) {
+        self.open = true;
+        self.acquisition = files.acquisition.display().to_string();
+        self.positioning = files
+            .positioning
+            .as_ref()
+            .map_or(String::new(), |p| p.display().to_string());
+        self.calibration = files.calibration.display().to_string();
+        match &files.trajectory {
+            TrajectorySpec::Tum(p) => {
+                self.trajectory = p.display().to_string();
+                self.use_scan_matcher = false;
+            }
+            TrajectorySpec::Icp => self.use_scan_matcher = true,
+            TrajectorySpec::Bag { path, .. } => self.trajectory = path.display().to_string(),
+        }
+    }
+
     /// The files and settings the form describes, or what is missing.
     pub fn request(&self) -> Result<(DriveFiles, DriveSettings), String> {
         let need = |text: &str, what: &str| {
@@ -138,14 +158,16 @@ impl DrivePanel {
         } else {
             TrajectorySpec::Tum(need(&self.trajectory, "the trajectory (TUM file)")?)
         };
-        let mut settings = DriveSettings::default();
-        settings.time_offset_range_s = self.estimate_time_offset.then_some(0.05);
-        settings.curves = self.curves.then(SweepSteps::default);
-        settings.sweep_stride = 2;
-        settings.section = Some(SectionRequest {
-            distance_m: self.section_m,
-            half_width_m: 0.25,
-        });
+        let settings = DriveSettings {
+            time_offset_range_s: self.estimate_time_offset.then_some(0.05),
+            curves: self.curves.then(SweepSteps::default),
+            sweep_stride: 2,
+            section: Some(SectionRequest {
+                distance_m: self.section_m,
+                half_width_m: 0.25,
+            }),
+            ..DriveSettings::default()
+        };
         Ok((
             DriveFiles {
                 acquisition,
@@ -164,7 +186,10 @@ impl DrivePanel {
         let mut open = self.open;
         egui::Window::new(DRIVE_WINDOW_TITLE)
             .open(&mut open)
-            .default_size([1100.0, 720.0])
+            .default_size([
+                (ctx.content_rect().width() - 40.0).clamp(600.0, 1500.0),
+                (ctx.content_rect().height() - 60.0).clamp(400.0, 1000.0),
+            ])
             .resizable(true)
             .show(ctx, |ui| {
                 egui::ScrollArea::vertical().show(ui, |ui| self.contents(ui, cx, out));
@@ -194,52 +219,49 @@ impl DrivePanel {
                 out.push(UiCommand::Dialog(purpose));
             }
         };
-        egui::Grid::new("drive_files")
-            .num_columns(2)
-            .show(ui, |ui| {
-                ui.horizontal(|ui| {
-                    path_field(
-                        ui,
-                        "Acquisition scans",
-                        &mut self.acquisition,
-                        "acquisition.json",
-                    );
-                });
-                browse(ui, DialogPurpose::DriveAcquisition, out);
-                ui.end_row();
-                ui.horizontal(|ui| {
-                    path_field(
-                        ui,
-                        "Positioning scans",
-                        &mut self.positioning,
-                        "for the scan matcher",
-                    );
-                });
-                browse(ui, DialogPurpose::DrivePositioning, out);
-                ui.end_row();
-                ui.horizontal(|ui| {
-                    ui.add_enabled_ui(!self.use_scan_matcher, |ui| {
-                        path_field(
-                            ui,
-                            "Trajectory (TUM)",
-                            &mut self.trajectory,
-                            "trajectory.tum",
-                        );
-                    });
-                });
-                browse(ui, DialogPurpose::DriveTrajectory, out);
-                ui.end_row();
-                ui.horizontal(|ui| {
-                    path_field(
-                        ui,
-                        "Calibration result",
-                        &mut self.calibration,
-                        "calibration.json",
-                    );
-                });
-                browse(ui, DialogPurpose::DriveCalibration, out);
-                ui.end_row();
+        let width = (ui.available_width() - 260.0).clamp(200.0, 700.0);
+        let rows: [(&str, DialogPurpose, &str); 4] = [
+            (
+                "Acquisition scans",
+                DialogPurpose::DriveAcquisition,
+                "acquisition.json",
+            ),
+            (
+                "Positioning scans",
+                DialogPurpose::DrivePositioning,
+                "for the scan matcher",
+            ),
+            (
+                "Trajectory (TUM)",
+                DialogPurpose::DriveTrajectory,
+                "trajectory.tum",
+            ),
+            (
+                "Calibration result",
+                DialogPurpose::DriveCalibration,
+                "calibration.json",
+            ),
+        ];
+        for (k, (label, purpose, hint)) in rows.into_iter().enumerate() {
+            ui.horizontal(|ui| {
+                let l = ui.add_sized([130.0, 18.0], egui::Label::new(label));
+                let enabled = !(k == 2 && self.use_scan_matcher);
+                let text = match k {
+                    0 => &mut self.acquisition,
+                    1 => &mut self.positioning,
+                    2 => &mut self.trajectory,
+                    _ => &mut self.calibration,
+                };
+                ui.add_enabled(
+                    enabled,
+                    egui::TextEdit::singleline(text)
+                        .hint_text(hint)
+                        .desired_width(width),
+                )
+                .labelled_by(l.id);
+                browse(ui, purpose, out);
             });
+        }
         ui.horizontal(|ui| {
             ui.checkbox(
                 &mut self.use_scan_matcher,
@@ -271,9 +293,10 @@ impl DrivePanel {
             {
                 self.form_error = None;
                 match self.request() {
-                    Ok((files, settings)) => {
-                        out.push(ModelCommand::Drive(DriveCommand::Run { files, settings }))
-                    }
+                    Ok((files, settings)) => out.push(ModelCommand::Drive(DriveCommand::Run {
+                        files: Box::new(files),
+                        settings: Box::new(settings),
+                    })),
                     Err(e) => self.form_error = Some(e),
                 }
             }
@@ -388,7 +411,7 @@ impl DrivePanel {
         Plot::new(("drive_top", k))
             .data_aspect(1.0)
             .width(width)
-            .height(360.0)
+            .height((ui.ctx().content_rect().height() * 0.36).clamp(220.0, 420.0))
             .x_axis_label("x (m)")
             .y_axis_label("y (m)")
             .show(ui, |plot_ui| {
@@ -468,7 +491,7 @@ impl DrivePanel {
         ];
         Plot::new("drive_section")
             .data_aspect(1.0)
-            .height(260.0)
+            .height((ui.ctx().content_rect().height() * 0.24).clamp(160.0, 300.0))
             .legend(Legend::default())
             .x_axis_label("across (m, left +)")
             .y_axis_label("z (m)")
@@ -562,7 +585,17 @@ fn quality_table(ui: &mut egui::Ui, report: &crate::reconstruct::drive::DriveRep
                     .collect::<Vec<_>>()
                     .join(", ")
             });
-            row(ui, "pass separation, median (mm)", &|c| {
+            row(ui, "most doubled plane: passes apart (mm)", &|c| {
+                most_separated(&c.planes, 0.3).map_or("-".into(), |(p, s)| {
+                    format!(
+                        "{:.1} (noise {:.1}; {:.1} m²)",
+                        s.median_m * 1e3,
+                        s.noise_median_m * 1e3,
+                        p.area_m2
+                    )
+                })
+            });
+            row(ui, "largest planes: passes apart (mm)", &|c| {
                 c.planes
                     .iter()
                     .take(4)

@@ -99,6 +99,7 @@ pub fn scan(
         range_max_m: 20.0,
         ranges_m,
         intensities: None,
+        time_increment_s: None,
     }
 }
 
