@@ -20,15 +20,6 @@ use gui_common::*;
 
 const BIN: &str = env!("CARGO_BIN_EXE_dual-lidar-calib");
 
-fn replace_text(h: &mut egui_kittest::Harness<'static, App>, label: &str, text: &str) {
-    h.get_by_label(label).focus();
-    h.step();
-    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::A);
-    h.step();
-    h.get_by_label(label).type_text(text);
-    h.step();
-}
-
 fn step_until(
     h: &mut egui_kittest::Harness<'static, App>,
     what: &str,

@@ -18,15 +18,6 @@ use dual_lidar_calib::scan::SensorRole;
 use egui_kittest::kittest::{NodeT, Queryable};
 use gui_common::*;
 
-fn replace_text(h: &mut egui_kittest::Harness<'static, App>, label: &str, text: &str) {
-    h.get_by_label(label).focus();
-    h.step();
-    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::A);
-    h.step();
-    h.get_by_label(label).type_text(text);
-    h.step();
-}
-
 /// Steps the app until `done` holds (live frames arrive on their own threads).
 fn step_until(
     h: &mut egui_kittest::Harness<'static, App>,

@@ -62,6 +62,7 @@ fn files(dir: &Path, trajectory: TrajectorySpec) -> DriveFiles {
         positioning: Some(dir.join("positioning.json")),
         trajectory,
         calibration: calibration().clone(),
+        bag_topics: None,
     }
 }
 
@@ -368,4 +369,170 @@ fn the_cli_prints_the_measures_and_writes_the_cloud() {
     assert!(!bad.status.success());
     assert!(String::from_utf8_lossy(&bad.stderr).contains("nope.tum"));
     assert!(!work().join("never.ply").exists());
+}
+
+/// The cube drive as a ROS 2 bag (MCAP, zstd): both LaserScan topics and
+/// the trajectory as /tf `odom → base_link` with a static `base_link → laser`.
+fn write_drive_bag(dir: &Path) -> PathBuf {
+    use dual_lidar_calib::bag::pose_msgs::{
+        Header, PoseFields, PoseMsgKind, TfMessage, TransformStampedMsg,
+    };
+    use dual_lidar_calib::bag::write::{BagKind, McapCompression, ScanBagWriter};
+    use dual_lidar_calib::bag::LaserScanMsg;
+    const START_NS: i128 = 1_700_000_000_000_000_000;
+    let ns = |t: f64| START_NS + (t * 1e9).round() as i128;
+    let drive = simulate_drive(&DriveConfig::cube_room()).unwrap();
+    let path = dir.join("drive.mcap");
+    let mut w = ScanBagWriter::create(&path, BagKind::Mcap(McapCompression::Zstd)).unwrap();
+    let enc = w.encoding();
+    let scan_p = w.add_topic("/scan_positioning").unwrap();
+    let scan_a = w.add_topic("/scan_acquisition").unwrap();
+    let tf = w
+        .add_typed_topic("/tf", &PoseMsgKind::Tf.message_type())
+        .unwrap();
+    let tf_static = w
+        .add_typed_topic("/tf_static", &PoseMsgKind::Tf.message_type())
+        .unwrap();
+    let transform =
+        |t: f64, parent: &str, child: &str, pose: &nalgebra::Isometry3<f64>| TransformStampedMsg {
+            header: Header {
+                seq: 0,
+                stamp_ns: ns(t),
+                frame_id: parent.into(),
+            },
+            child_frame_id: child.into(),
+            transform: PoseFields::from_isometry(pose),
+        };
+    let fixed = TfMessage {
+        transforms: vec![transform(
+            0.0,
+            "base_link",
+            "laser",
+            &nalgebra::Isometry3::identity(),
+        )],
+    };
+    w.write_raw(tf_static, ns(0.0) as u64, &fixed.encode(enc))
+        .unwrap();
+    // Messages in log-time order, as a recorder writes them.
+    let mut events: Vec<(f64, u8, usize)> = Vec::new();
+    events.extend(
+        drive
+            .trajectory
+            .stamps_s()
+            .iter()
+            .enumerate()
+            .map(|(k, t)| (*t, 0, k)),
+    );
+    events.extend(
+        drive
+            .positioning
+            .frames
+            .iter()
+            .enumerate()
+            .map(|(k, f)| (f.stamp_s.unwrap(), 1, k)),
+    );
+    events.extend(
+        drive
+            .acquisition
+            .frames
+            .iter()
+            .enumerate()
+            .map(|(k, f)| (f.stamp_s.unwrap(), 2, k)),
+    );
+    events.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+    for (t, kind, k) in events {
+        let log = ns(t) as u64 + 1000;
+        match kind {
+            0 => {
+                let m = TfMessage {
+                    transforms: vec![transform(
+                        t,
+                        "odom",
+                        "base_link",
+                        &drive.trajectory.poses()[k],
+                    )],
+                };
+                w.write_raw(tf, log, &m.encode(enc)).unwrap();
+            }
+            1 => {
+                let msg = LaserScanMsg::from_frame(&drive.positioning.frames[k], ns(t), "laser");
+                w.write_scan(scan_p, log, &msg).unwrap();
+            }
+            _ => {
+                let msg = LaserScanMsg::from_frame(&drive.acquisition.frames[k], ns(t), "laser_a");
+                w.write_scan(scan_a, log, &msg).unwrap();
+            }
+        }
+    }
+    w.finish().unwrap();
+    path
+}
+
+#[test]
+fn a_bag_with_both_scans_and_tf_reconstructs_as_the_files_do() {
+    let (_, _, from_files) = cube();
+    let bag = write_drive_bag(work());
+    let files = DriveFiles {
+        acquisition: bag.clone(),
+        positioning: None,
+        trajectory: TrajectorySpec::parse(&bag.display().to_string(), Some("tf:odom:laser"))
+            .unwrap(),
+        calibration: calibration().clone(),
+        bag_topics: Some(dual_lidar_calib::bag::import::TopicPair {
+            positioning: "/scan_positioning".into(),
+            acquisition: "/scan_acquisition".into(),
+        }),
+    };
+    let report = analyse(&files, &DriveSettings::default());
+    let (a, b) = (
+        from_files.candidates[1].crispness.unwrap(),
+        report.candidates[1].crispness.unwrap(),
+    );
+    assert_eq!(report.candidates[1].scans_placed, 600);
+    assert!(
+        (a.median_thickness_m - b.median_thickness_m).abs() < 2e-4
+            && (a.mean_plane_variance_m2 / b.mean_plane_variance_m2 - 1.0).abs() < 0.02,
+        "files {a:?}, bag {b:?}"
+    );
+    // The CLI takes the same bag.
+    let out = Command::new(BIN)
+        .arg("reconstruct")
+        .arg("--acquisition")
+        .arg(&bag)
+        .args([
+            "--positioning-topic",
+            "/scan_positioning",
+            "--acquisition-topic",
+            "/scan_acquisition",
+        ])
+        .arg("--trajectory")
+        .arg(&bag)
+        .args(["--pose-source", "tf:odom:laser"])
+        .arg("--calibration")
+        .arg(calibration())
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{stdout}{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(
+        stdout.contains("chain odom → base_link → laser"),
+        "{stdout}"
+    );
+    // A bag without its pose source is refused in words.
+    let refused = Command::new(BIN)
+        .arg("reconstruct")
+        .arg("--acquisition")
+        .arg(work().join("cube/acquisition.json"))
+        .arg("--trajectory")
+        .arg(&bag)
+        .arg("--calibration")
+        .arg(calibration())
+        .output()
+        .unwrap();
+    assert!(!refused.status.success());
+    assert!(String::from_utf8_lossy(&refused.stderr).contains("--pose-source"));
 }

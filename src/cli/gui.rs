@@ -65,6 +65,7 @@ pub fn run(args: GuiArgs) -> anyhow::Result<()> {
                     dir.join("trajectory.tum"),
                 ),
                 calibration: args.calibration.clone().unwrap_or_default(),
+                bag_topics: None,
             }
         }),
     })

@@ -7,6 +7,7 @@ use std::path::PathBuf;
 use std::sync::Mutex;
 
 use anyhow::Context;
+use dual_lidar_calib::bag::import::TopicPair;
 use dual_lidar_calib::reconstruct::drive::{
     CandidateReport, DriveReport, DriveSettings, SectionRequest,
 };
@@ -19,9 +20,16 @@ use dual_lidar_calib::trajectory::spec::TrajectorySpec;
 /// Arguments of `reconstruct`.
 #[derive(Debug, clap::Args)]
 pub struct ReconstructArgs {
-    /// The acquisition lidar's scans of the drive (JSON, JSON lines or CSV, stamped).
+    /// The acquisition lidar's scans of the drive (JSON, JSON lines or CSV,
+    /// stamped), or a ROS bag with --acquisition-topic and --positioning-topic.
     #[arg(long)]
     pub acquisition: PathBuf,
+    /// With a bag as --acquisition: the acquisition lidar's LaserScan topic.
+    #[arg(long, requires = "positioning_topic")]
+    pub acquisition_topic: Option<String>,
+    /// With a bag as --acquisition: the positioning lidar's LaserScan topic.
+    #[arg(long, requires = "acquisition_topic")]
+    pub positioning_topic: Option<String>,
     /// The positioning lidar's scans (needed with `--trajectory icp`).
     #[arg(long)]
     pub positioning: Option<PathBuf>,
@@ -80,6 +88,13 @@ pub fn run(args: ReconstructArgs) -> anyhow::Result<()> {
         trajectory: TrajectorySpec::parse(&args.trajectory, args.pose_source.as_deref())
             .map_err(anyhow::Error::msg)?,
         calibration: args.calibration.clone(),
+        bag_topics: match (&args.positioning_topic, &args.acquisition_topic) {
+            (Some(p), Some(a)) => Some(TopicPair {
+                positioning: p.clone(),
+                acquisition: a.clone(),
+            }),
+            _ => None,
+        },
     };
     let mut settings = DriveSettings::default();
     settings.reconstruct.voxel_m = args.voxel;

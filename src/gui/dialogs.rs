@@ -47,8 +47,9 @@ pub fn pick(purpose: DialogPurpose) -> Option<PathBuf> {
             .add_filter("JSON lines", &["jsonl"])
             .pick_file(),
         DialogPurpose::DriveTrajectory => d
-            .set_title("The positioning lidar's trajectory (TUM)")
+            .set_title("The positioning lidar's trajectory (TUM, or a ROS bag)")
             .add_filter("TUM trajectory", &["tum", "txt"])
+            .add_filter("ROS bags", &["bag", "mcap", "db3"])
             .pick_file(),
         DialogPurpose::DriveCalibration => {
             json(d.set_title("The calibration's result file")).pick_file()

@@ -7,17 +7,43 @@ use std::sync::atomic::AtomicBool;
 
 use super::candidates::read_candidates;
 use super::drive::{analyse_drive, DriveData, DriveReport, DriveSettings};
+use crate::bag::import::{read_window, Control, TopicPair};
+use crate::bag::open_bag;
 use crate::io::read_scan_file;
+use crate::scan::Scan;
 use crate::trajectory::spec::{load_trajectory, TrajectorySpec};
 use crate::Result;
 
 /// The files of a drive.
 #[derive(Debug, Clone, PartialEq)]
 pub struct DriveFiles {
+    /// The acquisition scans (a scan file), or with `bag_topics` a ROS bag.
     pub acquisition: PathBuf,
+    /// The positioning scans (a scan file; unused with `bag_topics`).
     pub positioning: Option<PathBuf>,
     pub trajectory: TrajectorySpec,
     pub calibration: PathBuf,
+    /// Read both lidars' scans from these LaserScan topics of the bag at `acquisition`.
+    pub bag_topics: Option<TopicPair>,
+}
+
+/// Every frame of both topics of a bag (the whole drive).
+fn scans_from_bag(
+    path: &std::path::Path,
+    topics: &TopicPair,
+    cancel: Option<&AtomicBool>,
+    progress: &(dyn Fn(&str, f64) + Sync),
+) -> Result<(Scan, Scan)> {
+    let mut bag = open_bag(path)?;
+    let mut control = Control::new(|f| progress("reading the bag's scans", f), cancel);
+    let read = read_window(
+        bag.as_mut(),
+        topics,
+        (0, u64::MAX),
+        usize::MAX,
+        &mut control,
+    )?;
+    Ok((read.capture.positioning, read.capture.acquisition))
 }
 
 /// A drive loaded and analysed.
@@ -38,12 +64,20 @@ pub fn analyse_drive_files(
     progress: &(dyn Fn(&str, f64) + Sync),
 ) -> Result<DriveOutcome> {
     progress("reading the scans", 0.0);
-    let acquisition = read_scan_file(&files.acquisition)?;
-    let positioning = files
-        .positioning
-        .as_ref()
-        .map(|p| read_scan_file(p))
-        .transpose()?;
+    let (acquisition, positioning) = match &files.bag_topics {
+        Some(topics) => {
+            let (p, a) = scans_from_bag(&files.acquisition, topics, cancel, progress)?;
+            (a, Some(p))
+        }
+        None => (
+            read_scan_file(&files.acquisition)?,
+            files
+                .positioning
+                .as_ref()
+                .map(|p| read_scan_file(p))
+                .transpose()?,
+        ),
+    };
     let candidates = read_candidates(&files.calibration)?;
     let loaded = load_trajectory(&files.trajectory, positioning.as_ref(), cancel, &mut |f| {
         progress("loading the trajectory", f)

@@ -29,7 +29,7 @@ pub enum TrajectorySpec {
 }
 
 /// Whether `path` looks like a ROS bag (a file by its extension, or a rosbag2 directory).
-fn looks_like_bag(path: &Path) -> bool {
+pub fn looks_like_bag(path: &Path) -> bool {
     path.is_dir()
         || path
             .extension()

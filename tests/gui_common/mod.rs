@@ -160,3 +160,14 @@ pub fn request_close(h: &mut Harness<'static, App>) {
         .events
         .push(egui::ViewportEvent::Close);
 }
+
+/// Replaces the text of the field labelled `label` (focus, select all, type).
+#[allow(dead_code)]
+pub fn replace_text(h: &mut Harness<'static, App>, label: &str, text: &str) {
+    h.get_by_label(label).focus();
+    h.step();
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::A);
+    h.step();
+    h.get_by_label(label).type_text(text);
+    h.step();
+}

@@ -10,6 +10,7 @@ use egui::{Color32, RichText};
 use egui_plot::{Legend, Plot, Points};
 
 use super::context::ViewContext;
+use crate::bag::import::TopicPair;
 use crate::gui::command::{CommandSink, DialogPurpose, DriveCommand, ModelCommand, UiCommand};
 use crate::gui::model::{DriveJobKind, DriveState};
 use crate::gui::plot::{decimate, polyline};
@@ -19,7 +20,7 @@ use crate::reconstruct::export::{thickness_colour, THICKNESS_SCALE_M};
 use crate::reconstruct::files::{DriveFiles, DriveOutcome};
 use crate::reconstruct::planes::most_separated;
 use crate::reconstruct::sweep::SweepSteps;
-use crate::trajectory::spec::TrajectorySpec;
+use crate::trajectory::spec::{looks_like_bag, TrajectorySpec};
 
 pub const DRIVE_WINDOW_TITLE: &str = "Drive check";
 pub const RECONSTRUCT_LABEL: &str = "Reconstruct";
@@ -90,6 +91,11 @@ pub struct DrivePanel {
     pub section_m: f64,
     pub view: DriveView,
     pub cloud_path: String,
+    /// With a bag as the trajectory: `tf:WORLD:FRAME` or `topic:/odom`.
+    pub pose_source: String,
+    /// With a bag as the acquisition scans: both lidars' LaserScan topics.
+    pub positioning_topic: String,
+    pub acquisition_topic: String,
     /// What the form lacks, when Reconstruct was clicked without it.
     pub form_error: Option<String>,
     /// The outcome the cached views were built from, and the views.
@@ -110,6 +116,9 @@ impl Default for DrivePanel {
             section_m: 5.0,
             view: DriveView::SideBySide,
             cloud_path: "cloud.ply".into(),
+            pose_source: "tf:map:laser".into(),
+            positioning_topic: String::new(),
+            acquisition_topic: String::new(),
             form_error: None,
             cached: None,
         }
@@ -132,7 +141,11 @@ impl DrivePanel {
                 self.use_scan_matcher = false;
             }
             TrajectorySpec::Icp => self.use_scan_matcher = true,
-            TrajectorySpec::Bag { path, .. } => self.trajectory = path.display().to_string(),
+            TrajectorySpec::Bag { path, source } => {
+                self.trajectory = path.display().to_string();
+                self.pose_source = source.to_string();
+                self.use_scan_matcher = false;
+            }
         }
     }
 
@@ -150,13 +163,30 @@ impl DrivePanel {
         let calibration = need(&self.calibration, "the calibration's result file")?;
         let positioning = (!self.positioning.trim().is_empty())
             .then(|| std::path::PathBuf::from(self.positioning.trim()));
+        let bag_topics = looks_like_bag(&acquisition).then(|| TopicPair {
+            positioning: self.positioning_topic.trim().to_string(),
+            acquisition: self.acquisition_topic.trim().to_string(),
+        });
+        if bag_topics
+            .as_ref()
+            .is_some_and(|t| t.positioning.is_empty() || t.acquisition.is_empty())
+        {
+            return Err(
+                "the acquisition scans are a bag: give both lidars' LaserScan topics".into(),
+            );
+        }
         let trajectory = if self.use_scan_matcher {
-            if positioning.is_none() {
+            if positioning.is_none() && bag_topics.is_none() {
                 return Err("the scan matcher needs the positioning scans".into());
             }
             TrajectorySpec::Icp
         } else {
-            TrajectorySpec::Tum(need(&self.trajectory, "the trajectory (TUM file)")?)
+            let path = need(&self.trajectory, "the trajectory (TUM file or bag)")?;
+            let source = self.pose_source.trim();
+            TrajectorySpec::parse(
+                &path.display().to_string(),
+                (looks_like_bag(&path) && !source.is_empty()).then_some(source),
+            )?
         };
         let settings = DriveSettings {
             time_offset_range_s: self.estimate_time_offset.then_some(0.05),
@@ -174,6 +204,7 @@ impl DrivePanel {
                 positioning,
                 trajectory,
                 calibration,
+                bag_topics,
             },
             settings,
         ))
@@ -260,6 +291,29 @@ impl DrivePanel {
                 )
                 .labelled_by(l.id);
                 browse(ui, purpose, out);
+            });
+        }
+        if looks_like_bag(std::path::Path::new(self.acquisition.trim())) {
+            ui.horizontal(|ui| {
+                ui.label("The scans are a ROS bag:");
+                let l = ui.label("Positioning topic");
+                ui.add(
+                    egui::TextEdit::singleline(&mut self.positioning_topic).desired_width(160.0),
+                )
+                .labelled_by(l.id);
+                let l = ui.label("Acquisition topic");
+                ui.add(
+                    egui::TextEdit::singleline(&mut self.acquisition_topic).desired_width(160.0),
+                )
+                .labelled_by(l.id);
+            });
+        }
+        if !self.use_scan_matcher && looks_like_bag(std::path::Path::new(self.trajectory.trim())) {
+            ui.horizontal(|ui| {
+                let l = ui.label("Pose source");
+                ui.add(egui::TextEdit::singleline(&mut self.pose_source).desired_width(220.0))
+                    .labelled_by(l.id)
+                    .on_hover_text("tf:WORLD_FRAME:LIDAR_FRAME (the tf chain) or topic:/odom (Odometry, PoseStamped, PoseWithCovarianceStamped)");
             });
         }
         ui.horizontal(|ui| {
