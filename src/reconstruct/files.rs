@@ -19,7 +19,8 @@ use crate::Result;
 pub struct DriveFiles {
     /// The acquisition scans (a scan file), or with `bag_topics` a ROS bag.
     pub acquisition: PathBuf,
-    /// The positioning scans (a scan file; unused with `bag_topics`).
+    /// The positioning scans (a scan file), read only for the scan matcher
+    /// (`TrajectorySpec::Icp`); unused with `bag_topics`.
     pub positioning: Option<PathBuf>,
     pub trajectory: TrajectorySpec,
     pub calibration: PathBuf,
@@ -69,13 +70,18 @@ pub fn analyse_drive_files(
             let (p, a) = scans_from_bag(&files.acquisition, topics, cancel, progress)?;
             (a, Some(p))
         }
+        // The positioning scans only feed the scan matcher: an hour of
+        // LMS111 at 50 Hz is some 800 MB, not read when a trajectory is given.
         None => (
             read_scan_file(&files.acquisition)?,
-            files
-                .positioning
-                .as_ref()
-                .map(|p| read_scan_file(p))
-                .transpose()?,
+            match files.trajectory {
+                TrajectorySpec::Icp => files
+                    .positioning
+                    .as_ref()
+                    .map(|p| read_scan_file(p))
+                    .transpose()?,
+                _ => None,
+            },
         ),
     };
     let candidates = read_candidates(&files.calibration)?;
