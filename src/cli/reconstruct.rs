@@ -248,17 +248,7 @@ fn print_report(report: &DriveReport) {
             );
         }
         if let Some(section) = &c.section {
-            match &section.width {
-                Ok(w) => println!(
-                    "  section: width {} ± {} mm (walls {:.2}° apart, {} + {} points)",
-                    mm(w.width_m),
-                    mm(w.sigma_m),
-                    w.angle_between_rad.to_degrees(),
-                    w.left.points,
-                    w.right.points
-                ),
-                Err(e) => println!("  section: {e}"),
-            }
+            println!("  section: {}", section.describe());
         }
         if !c.curves.is_empty() {
             println!("  perturbation curves (minimum from this extrinsic, 1σ from the curvature):");

@@ -15,7 +15,7 @@ pub fn candidates_from_result(result: &ResultFile, name: &str) -> Result<[Candid
         isometry_from_matrix(m)
             .map_err(|e| Error::InvalidInput(format!("{name}: the {what} matrix: {e}")))
     };
-    let rough = Candidate::new("rough", pose(&result.rough.matrix, "rough")?);
+    let mut rough = Candidate::new("rough", pose(&result.rough.matrix, "rough")?);
     let mut calibrated = Candidate::new(
         "calibrated",
         pose(&result.positioning_from_acquisition, "result")?,
@@ -27,6 +27,14 @@ pub fn candidates_from_result(result: &ResultFile, name: &str) -> Result<[Candid
         .map(|s| s.to_array().map(|v| v.unwrap_or(0.0)));
     if let Some(offsets) = &result.range_offset_m {
         calibrated.acquisition_range_offset_m = offsets.acquisition.value;
+        let a = &offsets.acquisition;
+        calibrated.acquisition_range_offset_sigma_m = Some(if a.sigma_total > 0.0 {
+            a.sigma_total
+        } else {
+            a.sigma
+        });
+        // The rough pose carries no correction: the same offset, uncorrected.
+        rough.acquisition_range_offset_sigma_m = calibrated.acquisition_range_offset_sigma_m;
     }
     Ok([rough, calibrated])
 }

@@ -38,6 +38,9 @@ pub struct Candidate {
     pub sigma: Option<[f64; 6]>,
     /// The acquisition lidar's range offset to correct (m; 0 when not estimated).
     pub acquisition_range_offset_m: f64,
+    /// Its total 1σ (m): estimated, or the prior the calibration assumed;
+    /// `None` when the result file does not say.
+    pub acquisition_range_offset_sigma_m: Option<f64>,
 }
 
 impl Candidate {
@@ -48,6 +51,7 @@ impl Candidate {
             positioning_from_acquisition,
             sigma: None,
             acquisition_range_offset_m: 0.0,
+            acquisition_range_offset_sigma_m: None,
         }
     }
 
@@ -100,6 +104,44 @@ pub struct SectionReport {
     pub cut: Cut,
     pub points: Vec<SectionPoint>,
     pub width: std::result::Result<WidthMeasure, String>,
+    /// The width's systematic 1σ (m): both walls are measured by the
+    /// acquisition lidar, so its range offset counts twice (2σ of the
+    /// offset); `None` when the calibration does not say how well it knows it.
+    pub systematic_m: Option<f64>,
+}
+
+impl SectionReport {
+    /// The width's total 1σ (m): statistical and systematic combined (GUM);
+    /// `None` without a width or without the systematic part.
+    pub fn total_sigma_m(&self) -> Option<f64> {
+        let w = self.width.as_ref().ok()?;
+        Some(w.sigma_m.hypot(self.systematic_m?))
+    }
+
+    /// The width in words, in mm: value, statistical and systematic 1σ.
+    pub fn describe(&self) -> String {
+        match &self.width {
+            Ok(w) => {
+                let sys = match (self.systematic_m, self.total_sigma_m()) {
+                    (Some(s), Some(t)) => format!(
+                        " ± {:.1} (the acquisition lidar's range offset, twice) = ± {:.1} mm total",
+                        s * 1e3,
+                        t * 1e3
+                    ),
+                    _ => {
+                        " (the range offset's uncertainty is not in the result file: add it)".into()
+                    }
+                };
+                format!(
+                    "width {:.1} ± {:.1} mm (statistical){sys}; walls {:.2}° apart",
+                    w.width_m * 1e3,
+                    w.sigma_m * 1e3,
+                    w.angle_between_rad.to_degrees()
+                )
+            }
+            Err(e) => e.clone(),
+        }
+    }
 }
 
 /// One candidate's reconstruction.
@@ -270,7 +312,12 @@ pub fn cut_section(
         &cut,
     );
     let width = corridor_width(&points);
-    Some(SectionReport { cut, points, width })
+    Some(SectionReport {
+        cut,
+        points,
+        width,
+        systematic_m: candidate.acquisition_range_offset_sigma_m.map(|s| 2.0 * s),
+    })
 }
 
 /// The mean position of the trajectory's poses (m).

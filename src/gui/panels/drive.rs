@@ -527,16 +527,7 @@ impl DrivePanel {
                 continue;
             };
             let Some(s) = &c.section else { continue };
-            let text = match &s.width {
-                Ok(w) => format!(
-                    "{}: width {:.1} ± {:.1} mm (walls {:.2}° apart)",
-                    c.candidate.label,
-                    w.width_m * 1e3,
-                    w.sigma_m * 1e3,
-                    w.angle_between_rad.to_degrees()
-                ),
-                Err(e) => format!("{}: {e}", c.candidate.label),
-            };
+            let text = format!("{}: {}", c.candidate.label, s.describe());
             ui.label(text);
         }
         let colours = [
