@@ -205,7 +205,9 @@ fn the_corridor_is_measured_within_a_quarter_of_a_percent() {
         assert!(((w.width_m - width) / width).abs() < 0.0025, "{w:?}");
         // The width is only as good as the acquisition lidar's range offset
         // is known: twice its σ (here the calibration's prior) is in the total.
-        let sys = s.systematic_m.expect("the result file gives the offset's sigma");
+        let sys = s
+            .systematic_m
+            .expect("the result file gives the offset's sigma");
         assert!(sys > 0.02 && sys < 0.05, "{sys}");
         let total = s.total_sigma_m().unwrap();
         assert!(total >= sys && total >= w.sigma_m && (w.width_m - width).abs() < 3.0 * total);
