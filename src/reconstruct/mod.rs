@@ -258,21 +258,31 @@ impl Reconstruction {
     /// The display cloud: one centroid per display voxel, with the
     /// thickness of its quality voxel (empty without display voxels).
     pub fn cloud(&self) -> Vec<CloudPoint> {
-        let extent = 0.15 * self.settings.voxel_m;
+        let extent = quality::PATCH_EXTENT * self.settings.voxel_m;
+        // One eigen-decomposition per quality voxel, not one per display voxel in it.
+        let thickness: VoxelMap<f32> = self
+            .quality
+            .iter()
+            .map(|(k, q)| {
+                let t = q
+                    .all
+                    .spread()
+                    .filter(|s| s.is_patch(extent))
+                    .map_or(f32::NAN, |s| s.thickness_m() as f32);
+                (*k, t)
+            })
+            .collect();
         self.display
             .values()
             .filter(|c| c.n > 0)
             .map(|c| {
                 let p = c.sum.map(|s| s / f64::from(c.n));
-                let thickness_m = self
-                    .quality
-                    .get(&key_of(&p, self.settings.voxel_m))
-                    .and_then(|q| q.all.spread())
-                    .filter(|s| s.is_patch(extent))
-                    .map_or(f32::NAN, |s| s.thickness_m() as f32);
                 CloudPoint {
                     position_m: p,
-                    thickness_m,
+                    thickness_m: thickness
+                        .get(&key_of(&p, self.settings.voxel_m))
+                        .copied()
+                        .unwrap_or(f32::NAN),
                     n: c.n,
                 }
             })

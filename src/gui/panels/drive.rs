@@ -6,19 +6,18 @@
 //! a section across the path with the width between its walls; the
 //! crispness of both; the planes found; the perturbation curves; notes.
 
-use egui::{Color32, RichText};
-use egui_plot::{Legend, Plot, Points};
+use egui::RichText;
 
 use super::context::ViewContext;
+use super::drive_views::{
+    curves_plot, legend_bar, quality_table, section_plot, top_plot, DriveViews,
+};
 use crate::bag::import::TopicPair;
 use crate::gui::command::{CommandSink, DialogPurpose, DriveCommand, ModelCommand, UiCommand};
 use crate::gui::model::{DriveJobKind, DriveState};
-use crate::gui::plot::{decimate, polyline};
 use crate::gui::widgets::path_field;
-use crate::reconstruct::drive::{CandidateReport, DriveSettings, SectionRequest};
-use crate::reconstruct::export::{thickness_colour, THICKNESS_SCALE_M};
+use crate::reconstruct::drive::{DriveSettings, SectionRequest};
 use crate::reconstruct::files::{DriveFiles, DriveOutcome};
-use crate::reconstruct::planes::most_separated;
 use crate::reconstruct::sweep::SweepSteps;
 use crate::trajectory::spec::{looks_like_bag, TrajectorySpec};
 
@@ -27,54 +26,12 @@ pub const RECONSTRUCT_LABEL: &str = "Reconstruct";
 pub const CUT_LABEL: &str = "Cut here";
 pub const EXPORT_CLOUD_LABEL: &str = "Export calibrated cloud";
 
-/// At most this many points per top view (drawing only).
-const MAX_DRAWN: usize = 40_000;
-/// Colour bins of the thickness scale (plus one for "no local plane").
-const BINS: usize = 10;
-
 /// Which reconstructions the views show.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum DriveView {
     SideBySide,
     Rough,
     Calibrated,
-}
-
-/// The points of one top view, binned by colour (built once per outcome).
-#[derive(Debug, Clone, Default)]
-struct TopView {
-    bins: Vec<(Color32, Vec<[f64; 2]>)>,
-}
-
-fn top_view(c: &CandidateReport) -> TopView {
-    let mut bins: Vec<Vec<[f64; 2]>> = vec![Vec::new(); BINS + 1];
-    // Lowest first, so walls and the cube's top are drawn over the floor.
-    let mut pts: Vec<_> = c.cloud.iter().collect();
-    pts.sort_by(|a, b| a.position_m[2].total_cmp(&b.position_m[2]));
-    for p in decimate(&pts, MAX_DRAWN) {
-        let t = f64::from(p.thickness_m);
-        let b = if t.is_finite() {
-            ((t / THICKNESS_SCALE_M * BINS as f64) as usize).min(BINS - 1)
-        } else {
-            BINS
-        };
-        bins[b].push([p.position_m[0], p.position_m[1]]);
-    }
-    TopView {
-        bins: bins
-            .into_iter()
-            .enumerate()
-            .map(|(b, v)| {
-                let t = if b == BINS {
-                    f32::NAN
-                } else {
-                    ((b as f64 + 0.5) / BINS as f64 * THICKNESS_SCALE_M) as f32
-                };
-                let [r, g, bl] = thickness_colour(t);
-                (Color32::from_rgb(r, g, bl), v)
-            })
-            .collect(),
-    }
 }
 
 /// The window's own state.
@@ -98,8 +55,11 @@ pub struct DrivePanel {
     pub acquisition_topic: String,
     /// What the form lacks, when Reconstruct was clicked without it.
     pub form_error: Option<String>,
-    /// The outcome the cached views were built from, and the views.
-    cached: Option<(usize, Vec<TopView>)>,
+    /// The plot points of the last outcome (built once per outcome and job).
+    cached: Option<DriveViews>,
+    /// Whether the acquisition and trajectory texts name bags, for the texts
+    /// they were worked out from (a rosbag2 directory takes a `stat`, so not every frame).
+    bag_hint: Option<(String, String, bool, bool)>,
 }
 
 impl Default for DrivePanel {
@@ -121,6 +81,7 @@ impl Default for DrivePanel {
             acquisition_topic: String::new(),
             form_error: None,
             cached: None,
+            bag_hint: None,
         }
     }
 }
@@ -145,6 +106,23 @@ impl DrivePanel {
                 self.trajectory = path.display().to_string();
                 self.pose_source = source.to_string();
                 self.use_scan_matcher = false;
+            }
+        }
+    }
+
+    /// Whether the acquisition and the trajectory fields name bags, worked
+    /// out again only when their texts change.
+    fn bag_hints(&mut self) -> (bool, bool) {
+        let (a, t) = (self.acquisition.trim(), self.trajectory.trim());
+        match &self.bag_hint {
+            Some((ha, ht, sa, st)) if ha == a && ht == t => (*sa, *st),
+            _ => {
+                let hints = (
+                    looks_like_bag(std::path::Path::new(a)),
+                    looks_like_bag(std::path::Path::new(t)),
+                );
+                self.bag_hint = Some((a.to_string(), t.to_string(), hints.0, hints.1));
+                hints
             }
         }
     }
@@ -236,10 +214,10 @@ impl DrivePanel {
             ui.label("Reconstruct a drive to see it with the rough and the calibrated extrinsic.");
             return;
         };
-        let key = std::sync::Arc::as_ptr(outcome) as usize;
-        if self.cached.as_ref().is_none_or(|(k, _)| *k != key) {
-            let views = outcome.report.candidates.iter().map(top_view).collect();
-            self.cached = Some((key, views));
+        // A cut replaces the sections in place (same Arc): the job's generation tells.
+        let key = (std::sync::Arc::as_ptr(outcome) as usize, drive.generation);
+        if self.cached.as_ref().is_none_or(|v| v.key != key) {
+            self.cached = Some(DriveViews::build(key, outcome));
         }
         self.results(ui, cx, outcome, out);
     }
@@ -293,7 +271,8 @@ impl DrivePanel {
                 browse(ui, purpose, out);
             });
         }
-        if looks_like_bag(std::path::Path::new(self.acquisition.trim())) {
+        let (scans_bag, trajectory_bag) = self.bag_hints();
+        if scans_bag {
             ui.horizontal(|ui| {
                 ui.label("The scans are a ROS bag:");
                 let l = ui.label("Positioning topic");
@@ -308,7 +287,7 @@ impl DrivePanel {
                 .labelled_by(l.id);
             });
         }
-        if !self.use_scan_matcher && looks_like_bag(std::path::Path::new(self.trajectory.trim())) {
+        if !self.use_scan_matcher && trajectory_bag {
             ui.horizontal(|ui| {
                 let l = ui.label("Pose source");
                 ui.add(egui::TextEdit::singleline(&mut self.pose_source).desired_width(220.0))
@@ -413,7 +392,9 @@ impl DrivePanel {
                         "{} extrinsic: from above (median local thickness {median})",
                         c.candidate.label
                     ));
-                    self.top_plot(ui, k, each, c);
+                    if let Some(views) = &self.cached {
+                        top_plot(ui, k, each, c, views);
+                    }
                 });
             }
         });
@@ -457,45 +438,6 @@ impl DrivePanel {
         });
     }
 
-    fn top_plot(&self, ui: &mut egui::Ui, k: usize, width: f32, c: &CandidateReport) {
-        let Some((_, views)) = &self.cached else {
-            return;
-        };
-        let Some(view) = views.get(k) else { return };
-        Plot::new(("drive_top", k))
-            .data_aspect(1.0)
-            .width(width)
-            .height((ui.ctx().content_rect().height() * 0.36).clamp(220.0, 420.0))
-            .x_axis_label("x (m)")
-            .y_axis_label("y (m)")
-            .show(ui, |plot_ui| {
-                for (colour, pts) in &view.bins {
-                    if !pts.is_empty() {
-                        plot_ui.points(
-                            Points::new("", pts.clone())
-                                .radius(1.2)
-                                .color(*colour)
-                                .allow_hover(false),
-                        );
-                    }
-                }
-                if let Some(s) = &c.section {
-                    let o = s.cut.origin_m;
-                    let a = s.cut.across();
-                    let ends = vec![
-                        [o[0] - 3.0 * a.x, o[1] - 3.0 * a.y],
-                        [o[0] + 3.0 * a.x, o[1] + 3.0 * a.y],
-                    ];
-                    plot_ui.line(polyline(
-                        "section",
-                        ends,
-                        Color32::from_rgb(200, 0, 200),
-                        2.0,
-                    ));
-                }
-            });
-    }
-
     fn section(
         &mut self,
         ui: &mut egui::Ui,
@@ -530,186 +472,8 @@ impl DrivePanel {
             let text = format!("{}: {}", c.candidate.label, s.describe());
             ui.label(text);
         }
-        let colours = [
-            Color32::from_rgb(230, 120, 30),
-            Color32::from_rgb(40, 110, 230),
-        ];
-        Plot::new("drive_section")
-            .data_aspect(1.0)
-            .height((ui.ctx().content_rect().height() * 0.24).clamp(160.0, 300.0))
-            .legend(Legend::default())
-            .x_axis_label("across (m, left +)")
-            .y_axis_label("z (m)")
-            .show(ui, |plot_ui| {
-                for &k in shown {
-                    let Some(c) = report.candidates.get(k) else {
-                        continue;
-                    };
-                    let Some(s) = &c.section else { continue };
-                    let pts: Vec<[f64; 2]> = s.points.iter().map(|p| [p.across_m, p.z_m]).collect();
-                    plot_ui.points(
-                        Points::new(c.candidate.label.clone(), decimate(&pts, 8000))
-                            .radius(1.5)
-                            .color(colours[k.min(1)]),
-                    );
-                    if let Ok(w) = &s.width {
-                        for x in [w.left_m, w.right_m] {
-                            plot_ui.line(polyline(
-                                "",
-                                vec![[x, 0.0], [x, 2.5]],
-                                colours[k.min(1)].gamma_multiply(0.6),
-                                1.0,
-                            ));
-                        }
-                    }
-                }
-            });
+        if let Some(views) = &self.cached {
+            section_plot(ui, report, shown, views);
+        }
     }
-}
-
-/// The thickness colour scale, in words and colours.
-fn legend_bar(ui: &mut egui::Ui) {
-    ui.horizontal(|ui| {
-        ui.label("local thickness:");
-        for b in 0..=BINS {
-            let t = if b == BINS {
-                f32::NAN
-            } else {
-                (b as f64 / BINS as f64 * THICKNESS_SCALE_M) as f32
-            };
-            let [r, g, bl] = thickness_colour(t);
-            let text = if b == BINS {
-                "no plane".to_string()
-            } else if b % 2 == 0 {
-                format!("{:.0}", f64::from(t) * 1e3)
-            } else {
-                "  ".into()
-            };
-            ui.label(
-                RichText::new(text)
-                    .background_color(Color32::from_rgb(r, g, bl))
-                    .color(Color32::BLACK),
-            );
-        }
-        ui.label(format!("mm (≥ {:.0} mm red)", THICKNESS_SCALE_M * 1e3));
-    });
-}
-
-fn quality_table(ui: &mut egui::Ui, report: &crate::reconstruct::drive::DriveReport) {
-    ui.strong("How crisp");
-    egui::Grid::new("drive_quality")
-        .striped(true)
-        .show(ui, |ui| {
-            ui.label("");
-            for c in &report.candidates {
-                ui.strong(&c.candidate.label);
-            }
-            ui.end_row();
-            let row = |ui: &mut egui::Ui, name: &str, f: &dyn Fn(&CandidateReport) -> String| {
-                ui.label(name);
-                for c in &report.candidates {
-                    ui.label(f(c));
-                }
-                ui.end_row();
-            };
-            row(ui, "scans placed", &|c| c.scans_placed.to_string());
-            row(ui, "mean plane variance (mm²)", &|c| {
-                c.crispness.map_or("-".into(), |q| {
-                    format!("{:.2}", q.mean_plane_variance_m2 * 1e6)
-                })
-            });
-            row(ui, "median local thickness (mm)", &|c| {
-                c.crispness
-                    .map_or("-".into(), |q| format!("{:.2}", q.median_thickness_m * 1e3))
-            });
-            row(ui, "largest planes: thickness (mm)", &|c| {
-                c.planes
-                    .iter()
-                    .take(4)
-                    .map(|p| format!("{:.1}", p.thickness_m * 1e3))
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            });
-            row(ui, "most doubled plane: passes apart (mm)", &|c| {
-                most_separated(&c.planes, 0.3).map_or("-".into(), |(p, s)| {
-                    format!(
-                        "{:.1} (noise {:.1}; {:.1} m²)",
-                        s.median_m * 1e3,
-                        s.noise_median_m * 1e3,
-                        p.area_m2
-                    )
-                })
-            });
-            row(ui, "largest planes: passes apart (mm)", &|c| {
-                c.planes
-                    .iter()
-                    .take(4)
-                    .map(|p| {
-                        p.separation
-                            .map_or("-".into(), |s| format!("{:.1}", s.median_m * 1e3))
-                    })
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            });
-        });
-}
-
-/// The perturbation curves of the calibrated extrinsic: translation (mm)
-/// and rotation (°), the residual above its minimum.
-fn curves_plot(ui: &mut egui::Ui, c: Option<&CandidateReport>) {
-    let Some(c) = c else { return };
-    ui.strong("Perturbation curves (minimum should sit at 0)");
-    let colours = [
-        Color32::from_rgb(220, 50, 50),
-        Color32::from_rgb(40, 160, 60),
-        Color32::from_rgb(40, 90, 220),
-    ];
-    ui.columns(2, |cols| {
-        for (col, rotation) in [(0usize, false), (1, true)] {
-            let ui = &mut cols[col];
-            Plot::new(("drive_curves", col))
-                .height(200.0)
-                .legend(Legend::default())
-                .x_axis_label(if rotation {
-                    "perturbation (°)"
-                } else {
-                    "perturbation (mm)"
-                })
-                .y_axis_label("residual above minimum (mm²)")
-                .show(ui, |plot_ui| {
-                    for (k, curve) in c
-                        .curves
-                        .iter()
-                        .filter(|cv| cv.axis.is_rotation() == rotation)
-                        .enumerate()
-                    {
-                        let scale = if rotation {
-                            180.0 / std::f64::consts::PI
-                        } else {
-                            1e3
-                        };
-                        let min = curve
-                            .points
-                            .iter()
-                            .map(|p| p.residual_m2)
-                            .fold(f64::INFINITY, f64::min);
-                        let pts: Vec<[f64; 2]> = curve
-                            .points
-                            .iter()
-                            .map(|p| [p.delta * scale, (p.residual_m2 - min) * 1e6])
-                            .collect();
-                        let name = match curve.fit {
-                            Some(f) => format!(
-                                "{}: min {:+.2}, σ {:.2}",
-                                curve.axis.name(),
-                                f.minimum_at * scale,
-                                f.sigma * scale
-                            ),
-                            None => format!("{}: no minimum (held)", curve.axis.name()),
-                        };
-                        plot_ui.line(polyline(name, pts, colours[k % 3], 2.0));
-                    }
-                });
-        }
-    });
 }

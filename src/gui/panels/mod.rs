@@ -10,6 +10,7 @@ mod bag;
 mod captures;
 mod context;
 mod drive;
+mod drive_views;
 mod export;
 mod joint;
 mod judge;
