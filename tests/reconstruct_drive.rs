@@ -177,6 +177,25 @@ fn the_corridor_is_measured_within_a_quarter_of_a_percent() {
         .filter(|p| p.name.contains("door") || p.name.contains("pillar"))
         .map(|p| p.centre.x)
         .collect();
+    // A straight drive cannot tell a clock offset from an error of x: the
+    // estimate is refused, in words, and the widths stay right.
+    let estimated = analyse(
+        &files(&dir, TrajectorySpec::Tum(dir.join("trajectory.tum"))),
+        &DriveSettings {
+            time_offset_range_s: Some(0.05),
+            sweep_stride: 2,
+            ..DriveSettings::default()
+        },
+    );
+    assert_eq!(estimated.time_offset_s, 0.0);
+    assert!(
+        estimated
+            .notes
+            .iter()
+            .any(|n| n.contains("clock offset was not applied")),
+        "{:?}",
+        estimated.notes
+    );
     let mut measured = 0;
     for distance_m in [1.3, 7.8, 14.3, 21.5] {
         let settings = DriveSettings {

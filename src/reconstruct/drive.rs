@@ -204,6 +204,18 @@ pub fn analyse_drive(
             progress("estimating the clock offset", f)
         })?;
         match curve.fit {
+            // Driving straight, a clock offset and an error of x move the
+            // points alike: without turns the minimum is x's, not the clock's.
+            Some(fit) if heading_range_rad(&data.trajectory) < MIN_TURN_FOR_CLOCK_RAD => {
+                notes.push(format!(
+                    "the clock offset was not applied ({:+.1} ms used): the drive turns through \
+                     only {:.0}°, and without turns a clock offset cannot be told from an error \
+                     of x (the sweep's minimum was {:+.1} ms); estimate it on a drive with turns",
+                    recon.time_offset_s * 1e3,
+                    heading_range_rad(&data.trajectory).to_degrees(),
+                    (recon.time_offset_s + fit.minimum_at) * 1e3
+                ));
+            }
             Some(fit) => {
                 recon.time_offset_s += fit.minimum_at;
                 notes.push(format!(
@@ -331,6 +343,34 @@ fn mean_position(trajectory: &Trajectory) -> [f64; 3] {
         });
     let m = sum / n;
     [m.x, m.y, m.z]
+}
+
+/// The clock offset is applied only when the drive's heading spans at least this (45°).
+pub const MIN_TURN_FOR_CLOCK_RAD: f64 = std::f64::consts::FRAC_PI_4;
+
+/// How far the positioning lidar's heading ranges over the drive (rad,
+/// unwrapped: a full loop is 2π).
+pub fn heading_range_rad(trajectory: &Trajectory) -> f64 {
+    let yaw = |p: &nalgebra::Isometry3<f64>| {
+        let x = p.rotation * nalgebra::Vector3::x();
+        x.y.atan2(x.x)
+    };
+    let mut poses = trajectory.poses().iter();
+    let Some(first) = poses.next() else {
+        return 0.0;
+    };
+    let (mut last, mut unwrapped) = (yaw(first), 0.0_f64);
+    let (mut lo, mut hi) = (0.0_f64, 0.0_f64);
+    for p in poses {
+        let y = yaw(p);
+        let mut d = y - last;
+        d -= std::f64::consts::TAU * (d / std::f64::consts::TAU).round();
+        unwrapped += d;
+        last = y;
+        lo = lo.min(unwrapped);
+        hi = hi.max(unwrapped);
+    }
+    hi - lo
 }
 
 /// The mean speed along the trajectory (m/s).
