@@ -397,14 +397,14 @@ fn coverage_notes(reports: &[CandidateReport], scans: usize) -> Vec<String> {
     if let [first, .., last] = reports {
         if let (Some(a), Some(b)) = (&first.crispness, &last.crispness) {
             let verdict = if b.median_thickness_m < 0.9 * a.median_thickness_m {
-                "crisper"
+                "crisper than"
             } else if b.median_thickness_m > 1.1 * a.median_thickness_m {
-                "LESS crisp"
+                "LESS crisp than"
             } else {
-                "about as crisp"
+                "about as crisp as"
             };
             notes.push(format!(
-                "the {} extrinsic is {verdict} than the {}: median local thickness {:.1} mm against {:.1} mm",
+                "the {} extrinsic is {verdict} the {}: median local thickness {:.1} mm against {:.1} mm",
                 last.candidate.label,
                 first.candidate.label,
                 b.median_thickness_m * 1e3,
